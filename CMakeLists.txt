@@ -1,0 +1,65 @@
+cmake_minimum_required(VERSION 3.20)
+project(hord VERSION 0.1.0 LANGUAGES C CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+set(CMAKE_CXX_FLAGS_RELEASE "-O2")
+
+option(HORD_BUILD_TESTS "Build the test suite" ON)
+option(HORD_BUILD_BENCH "Build benchmarks" ON)
+option(HORD_SANITIZE "Build with AddressSanitizer and UBSan" OFF)
+
+if(HORD_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
+find_package(TBB REQUIRED)
+find_package(fmt REQUIRED)
+find_package(nlohmann_json REQUIRED)
+find_package(CLI11 REQUIRED)
+find_package(ZLIB REQUIRED)
+find_package(ITK REQUIRED COMPONENTS ITKIOImageBase ITKIONIFTI ITKIONRRD ITKIOMeta ITKIOPNG ITKIOTIFF)
+
+set(HORD_WARNINGS -Wall -Wextra -Wpedantic -Wshadow -Wconversion -Wno-sign-conversion)
+
+# Every stage lives in its own folder under src/; the library is all of them.
+file(GLOB_RECURSE HORD_SOURCES CONFIGURE_DEPENDS src/*.cpp)
+list(FILTER HORD_SOURCES EXCLUDE REGEX "src/io/itk_.*\\.cpp$")
+file(GLOB HORD_ITK_SOURCES CONFIGURE_DEPENDS src/io/itk_*.cpp)
+
+# ITK is confined to one small object library so its headers and factory
+# registration do not leak into the rest of the build.
+add_library(hord_itk OBJECT ${HORD_ITK_SOURCES})
+target_include_directories(hord_itk PRIVATE include src ${ITK_INCLUDE_DIRS})
+target_compile_definitions(hord_itk PRIVATE ITK_IO_FACTORY_REGISTER_MANAGER)
+include(${ITK_USE_FILE})
+target_link_libraries(hord_itk PRIVATE ${ITK_LIBRARIES} fmt::fmt)
+set_target_properties(hord_itk PROPERTIES POSITION_INDEPENDENT_CODE ON)
+
+add_library(hord STATIC ${HORD_SOURCES} $<TARGET_OBJECTS:hord_itk>)
+target_include_directories(hord PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
+                                PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
+target_compile_options(hord PRIVATE ${HORD_WARNINGS})
+target_link_libraries(hord PUBLIC TBB::tbb fmt::fmt nlohmann_json::nlohmann_json
+                           PRIVATE ${ITK_LIBRARIES} ZLIB::ZLIB)
+
+file(GLOB HORD_APP_SOURCES CONFIGURE_DEPENDS apps/*.cpp)
+add_executable(hord_cli ${HORD_APP_SOURCES})
+set_target_properties(hord_cli PROPERTIES OUTPUT_NAME hord RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
+target_include_directories(hord_cli PRIVATE src)
+target_compile_options(hord_cli PRIVATE ${HORD_WARNINGS})
+target_link_libraries(hord_cli PRIVATE hord CLI11::CLI11)
+
+if(HORD_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()
+if(HORD_BUILD_BENCH)
+  add_subdirectory(bench)
+endif()

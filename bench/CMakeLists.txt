@@ -1,0 +1,7 @@
+find_package(benchmark REQUIRED)
+file(GLOB HORD_BENCH_SOURCES CONFIGURE_DEPENDS bench_*.cpp)
+foreach(src ${HORD_BENCH_SOURCES})
+  get_filename_component(name ${src} NAME_WE)
+  add_executable(${name} ${src})
+  target_link_libraries(${name} PRIVATE hord benchmark::benchmark)
+endforeach()

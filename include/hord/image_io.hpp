@@ -1,0 +1,38 @@
+// Reading and writing label images.
+//
+// Readers: NIfTI (.nii, .nii.gz), NRRD (.nrrd, .nhdr), MetaImage (.mha, .mhd),
+// PNG and TIFF (2D) through ITK; CGAL's INR (.inr, .inr.gz) by a small reader of
+// our own. Integer-valued images (any integer type, or floats holding integers)
+// are accepted when every value lies in 0..65535; anything else is an error
+// naming the file and the problem.
+#pragma once
+#include <cstdint>
+#include <string>
+#include <variant>
+
+#include "hord/error.hpp"
+#include "hord/image.hpp"
+
+namespace hord {
+
+using AnyImage = std::variant<Image2, Image3>;
+
+struct ImageReadOptions {
+  // Refuse images with more voxels than this (protects against absurd headers).
+  std::int64_t max_voxels = std::int64_t(1) << 31;
+};
+
+// Reads a label image; its dimension (2 or 3) is the file's. Trailing axes of
+// size 1 beyond the third are dropped; a genuine 4th axis is an error.
+Result<AnyImage> read_label_image(const std::string& path, const ImageReadOptions& options = {});
+
+// Same, but requires a 3D image (a 2D image is an error).
+Result<Image3> read_label_image_3d(const std::string& path, const ImageReadOptions& options = {});
+
+// Writes a label image as NIfTI (.nii, .nii.gz, via ITK) or INR (.inr, .inr.gz),
+// chosen by the extension. Labels are stored as uint8 when they fit, else uint16.
+// The file appears atomically (written under a temporary name, then renamed).
+template <int D>
+Result<void> write_label_image(const LabelImage<D>& image, const std::string& path);
+
+}  // namespace hord

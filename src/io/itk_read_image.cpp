@@ -1,0 +1,2 @@
+// Placeholder: the ITK reader lands in the image I/O change.
+#include "hord/image_io.hpp"
