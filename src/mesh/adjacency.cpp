@@ -30,10 +30,6 @@ bool has_repeated_vertex(const std::array<std::int32_t, D + 1>& c) {
   return false;
 }
 
-template <int D>
-bool contains(const std::array<std::int32_t, D + 1>& c, std::int32_t v) {
-  return std::find(c.begin(), c.end(), v) != c.end();
-}
 }  // namespace
 
 template <int D>
@@ -47,38 +43,51 @@ std::vector<std::int32_t> facet_neighbors(std::size_t num_points,
   }
   const VertexCells& vc = *incidence;
   std::vector<std::int32_t> nb(cells.size() * (D + 1), kNoNeighbor);
-  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, cells.size(), 4096), [&](const auto& range) {
-    for (std::size_t c = range.begin(); c != range.end(); ++c) {
-      const auto& cell = cells[c];
-      if (has_repeated_vertex<D>(cell)) continue;
-      for (int f = 0; f <= D; ++f) {
-        // The facet's vertex of lowest degree bounds the search.
-        std::int32_t pivot = -1;
-        std::int64_t best = -1;
-        for (int k = 0; k <= D; ++k) {
-          if (k == f) continue;
-          const auto v = static_cast<std::size_t>(cell[k]);
-          const std::int64_t deg = vc.offsets[v + 1] - vc.offsets[v];
-          if (pivot < 0 || deg < best) pivot = cell[k], best = deg;
-        }
-        std::int32_t found = kNoNeighbor;
-        const auto p = static_cast<std::size_t>(pivot);
-        for (std::int64_t i = vc.offsets[p]; i < vc.offsets[p + 1]; ++i) {
-          const std::int32_t o = vc.cells[static_cast<std::size_t>(i)];
-          if (static_cast<std::size_t>(o) == c) continue;
-          const auto& other = cells[static_cast<std::size_t>(o)];
-          bool all = true;
-          for (int k = 0; k <= D && all; ++k)
-            if (k != f && !contains<D>(other, cell[k])) all = false;
-          if (!all || has_repeated_vertex<D>(other)) continue;
-          if (found == kNoNeighbor) {
-            found = o;
-          } else if (found != o) {
-            found = kNonManifold;
-            break;
+  // Every facet is matched once, at its lowest vertex v: gather the facets of
+  // the cells around v whose lowest vertex is v, sort them, and pair equal
+  // ones. Each facet slot is written by exactly one v, so this runs in parallel.
+  struct Side {
+    std::array<std::int32_t, D> key;  // sorted facet vertices
+    std::int32_t cell;
+    std::int32_t facet;
+    bool operator<(const Side& o) const { return key != o.key ? key < o.key : cell < o.cell; }
+  };
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, num_points, 1024), [&](const auto& range) {
+    std::vector<Side> sides;
+    for (std::size_t v = range.begin(); v != range.end(); ++v) {
+      sides.clear();
+      const auto vi = static_cast<std::int32_t>(v);
+      for (std::int64_t i = vc.offsets[v]; i < vc.offsets[v + 1]; ++i) {
+        const std::int32_t c = vc.cells[static_cast<std::size_t>(i)];
+        const auto& cell = cells[static_cast<std::size_t>(c)];
+        if (has_repeated_vertex<D>(cell)) continue;
+        for (int f = 0; f <= D; ++f) {
+          if (cell[f] == vi) continue;  // the facet opposite v does not contain it
+          Side s{{}, c, f};
+          int k = 0;
+          bool lowest = true;
+          for (int j = 0; j <= D; ++j) {
+            if (j == f) continue;
+            s.key[k++] = cell[j];
+            if (cell[j] < vi) lowest = false;
           }
+          if (!lowest) continue;
+          std::sort(s.key.begin(), s.key.end());
+          sides.push_back(s);
         }
-        nb[c * (D + 1) + f] = found;
+      }
+      std::sort(sides.begin(), sides.end());
+      for (std::size_t b = 0; b < sides.size();) {
+        std::size_t e = b + 1;
+        while (e < sides.size() && sides[e].key == sides[b].key) ++e;
+        if (e - b == 2) {
+          nb[static_cast<std::size_t>(sides[b].cell) * (D + 1) + sides[b].facet] = sides[b + 1].cell;
+          nb[static_cast<std::size_t>(sides[b + 1].cell) * (D + 1) + sides[b + 1].facet] = sides[b].cell;
+        } else if (e - b > 2) {
+          for (std::size_t k = b; k < e; ++k)
+            nb[static_cast<std::size_t>(sides[k].cell) * (D + 1) + sides[k].facet] = kNonManifold;
+        }
+        b = e;
       }
     }
   });

@@ -1,0 +1,101 @@
+#include "boundary_elements.hpp"
+
+#include <tbb/combinable.h>
+#include <algorithm>
+#include <tbb/parallel_for.h>
+
+#include "hord/mesh_adjacency.hpp"
+
+namespace hord::detail {
+
+template <int D>
+std::vector<Label> grid_labels(const IsoGrid<D>& g) {
+  std::vector<Label> lab(static_cast<std::size_t>(g.size()));
+  if (g.identity) {
+    lab = g.image->labels;
+    return lab;
+  }
+  tbb::parallel_for(tbb::blocked_range<std::int64_t>(0, g.size(), 1 << 16), [&](const auto& r) {
+    for (std::int64_t k = r.begin(); k != r.end(); ++k) {
+      IVec<D> j{};
+      std::int64_t t = k;
+      for (int a = 0; a < D; ++a) j[a] = t % g.dims[a], t /= g.dims[a];
+      lab[static_cast<std::size_t>(k)] = g.at(j);
+    }
+  });
+  return lab;
+}
+
+template <int D>
+std::vector<ImageFace<D>> image_faces(const IsoGrid<D>& g, const std::vector<Label>& lab, Label background) {
+  const IVec<D> dims = g.dims;
+  auto idx = [&](const IVec<D>& i) {
+    std::int64_t k = i[D - 1];
+    for (int a = D - 2; a >= 0; --a) k = k * dims[a] + i[a];
+    return static_cast<std::size_t>(k);
+  };
+  tbb::combinable<std::vector<ImageFace<D>>> local;
+  // Parallel over the slowest axis; every face lies at some p with
+  // p[a] in [0, dims[a]] along its normal axis and p[b] < dims[b] otherwise.
+  const std::int64_t top = dims[D - 1] + 1;
+  tbb::parallel_for(std::int64_t(0), top, [&](std::int64_t last) {
+    auto& out = local.local();
+    IVec<D> p{};
+    p[D - 1] = last;
+    std::int64_t rest = 1;
+    for (int a = 0; a < D - 1; ++a) rest *= dims[a] + 1;
+    for (std::int64_t r = 0; r < rest; ++r) {
+      std::int64_t t = r;
+      for (int a = 0; a < D - 1; ++a) p[a] = t % (dims[a] + 1), t /= dims[a] + 1;
+      for (int a = 0; a < D; ++a) {
+        bool ok = true;
+        for (int b = 0; b < D; ++b)
+          if (b != a && p[b] >= dims[b]) ok = false;
+        if (!ok) continue;
+        IVec<D> q = p;
+        q[a] -= 1;
+        const Label below = q[a] >= 0 ? lab[idx(q)] : background;
+        const Label above = p[a] < dims[a] ? lab[idx(p)] : background;
+        if (below != above) out.push_back({below, above, a, p});
+      }
+    }
+  });
+  std::vector<ImageFace<D>> faces;
+  local.combine_each([&](std::vector<ImageFace<D>>& f) { faces.insert(faces.end(), f.begin(), f.end()); });
+  // Deterministic order regardless of thread scheduling.
+  std::sort(faces.begin(), faces.end(), [](const ImageFace<D>& x, const ImageFace<D>& y) {
+    if (x.p != y.p) return x.p < y.p;
+    return x.axis < y.axis;
+  });
+  return faces;
+}
+
+template <int D>
+std::vector<MeshFacet<D>> mesh_boundary_facets(const Mesh<D>& mesh, const std::vector<std::int32_t>& nb,
+                                               const std::vector<char>& use, std::int32_t background) {
+  std::vector<MeshFacet<D>> out;
+  for (std::size_t c = 0; c < mesh.cells.size(); ++c) {
+    if (!use[c]) continue;
+    const std::int32_t l = mesh.labels[c];
+    for (int f = 0; f <= D; ++f) {
+      const std::int32_t n = nb[c * (D + 1) + f];
+      const std::int32_t ln = n >= 0 && use[static_cast<std::size_t>(n)] ? mesh.labels[static_cast<std::size_t>(n)] : background;
+      if (ln == l) continue;
+      MeshFacet<D> m{l, ln, {}};
+      for (int k = 0; k < D; ++k) m.v[k] = mesh.cells[c][kOutwardFacets<D>[f][k]];
+      out.push_back(m);
+    }
+  }
+  return out;
+}
+
+template std::vector<Label> grid_labels(const IsoGrid<2>&);
+template std::vector<Label> grid_labels(const IsoGrid<3>&);
+template std::vector<ImageFace<2>> image_faces(const IsoGrid<2>&, const std::vector<Label>&, Label);
+template std::vector<ImageFace<3>> image_faces(const IsoGrid<3>&, const std::vector<Label>&, Label);
+template std::vector<MeshFacet<2>> mesh_boundary_facets(const Mesh<2>&, const std::vector<std::int32_t>&,
+                                                        const std::vector<char>&, std::int32_t);
+template std::vector<MeshFacet<3>> mesh_boundary_facets(const Mesh<3>&, const std::vector<std::int32_t>&,
+                                                        const std::vector<char>&, std::int32_t);
+
+}  // namespace hord::detail

@@ -1,0 +1,46 @@
+// The two boundaries that fidelity and topology compare:
+// - image faces: voxel faces (pixel edges in 2D) between different labels, on
+//   the measurement grid, outside the grid counting as background;
+// - mesh facets: facets of cells whose neighbour across carries another label
+//   (no neighbour, several neighbours, or a background cell count as background).
+#pragma once
+#include <array>
+#include <cstdint>
+#include <vector>
+
+#include "hord/iso_grid.hpp"
+#include "hord/mesh.hpp"
+
+namespace hord::detail {
+
+// Face normal to `axis` at lattice point p, separating grid cell p - e_axis
+// (label `below`) from cell p (label `above`).
+template <int D>
+struct ImageFace {
+  Label below, above;
+  std::int32_t axis;
+  IVec<D> p;
+};
+
+template <int D>
+std::vector<ImageFace<D>> image_faces(const IsoGrid<D>& grid, const std::vector<Label>& labels, Label background);
+
+// Facet of a cell labelled `inside` whose other side is `outside`; vertices in
+// the cell's outward order.
+template <int D>
+struct MeshFacet {
+  std::int32_t inside, outside;
+  std::array<std::int32_t, D> v;
+};
+
+// `use[c]` false excludes cell c (treated as background). `neighbors` is the
+// output of facet_neighbors.
+template <int D>
+std::vector<MeshFacet<D>> mesh_boundary_facets(const Mesh<D>& mesh, const std::vector<std::int32_t>& neighbors,
+                                               const std::vector<char>& use, std::int32_t background);
+
+// Labels of every grid cell, materialised (the grid may be a resampling map).
+template <int D>
+std::vector<Label> grid_labels(const IsoGrid<D>& grid);
+
+}  // namespace hord::detail

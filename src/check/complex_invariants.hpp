@@ -1,0 +1,50 @@
+// Components and Euler characteristics of many small closed complexes at once.
+//
+// Each input cell belongs to a group (an interface, a material boundary); cells
+// of a group are closed k-cells given by their vertices (a quad in cyclic order,
+// a triangle, or a segment). Two cells touching at a vertex are connected.
+// For each group the result lists the χ = V − E (+ F) of each component.
+#pragma once
+#include <array>
+#include <cstdint>
+#include <vector>
+
+#include "hord/topology.hpp"
+
+namespace hord::detail {
+
+// K = vertices per cell: 4 (quads), 3 (triangles) or 2 (segments).
+template <int K>
+struct GroupedCell {
+  std::int32_t group;
+  std::array<std::int64_t, K> v;
+};
+
+template <int K>
+std::vector<ComplexInvariants> complex_invariants(std::vector<GroupedCell<K>> cells, std::int32_t num_groups);
+
+// Union-find with path halving, on a flat array.
+struct UnionFind {
+  std::vector<std::int32_t> parent;
+  explicit UnionFind(std::size_t n = 0) { reset(n); }
+  void reset(std::size_t n) {
+    parent.resize(n);
+    for (std::size_t i = 0; i < n; ++i) parent[i] = static_cast<std::int32_t>(i);
+  }
+  std::int32_t find(std::int32_t x) {
+    while (parent[static_cast<std::size_t>(x)] != x) {
+      auto& p = parent[static_cast<std::size_t>(x)];
+      p = parent[static_cast<std::size_t>(p)];
+      x = p;
+    }
+    return x;
+  }
+  void unite(std::int32_t a, std::int32_t b) {
+    a = find(a), b = find(b);
+    if (a == b) return;
+    if (a < b) std::swap(a, b);
+    parent[static_cast<std::size_t>(a)] = b;  // smaller root wins: deterministic
+  }
+};
+
+}  // namespace hord::detail

@@ -1,0 +1,528 @@
+// The distance engine behind fidelity: bounds of max over a piece of the
+// distance to a target set, by branch and bound with convex candidates (see
+// hausdorff.hpp). Shared by `hord check` (values) and the mesher (decisions).
+#pragma once
+#include <tbb/combinable.h>
+#include <tbb/parallel_for.h>
+
+#include <algorithm>
+#include <atomic>
+#include <cmath>
+#include <limits>
+#include <unordered_set>
+
+#include "check/boundary_elements.hpp"
+#include "geometry/bvh.hpp"
+#include "geometry/distance.hpp"
+#include "geometry/predicates.hpp"
+#include "hord/check.hpp"
+
+namespace hord::detail::engine {
+
+using geom::BoxFace;
+using geom::Bvh;
+template <int D>
+using P = geom::P<D>;
+
+constexpr int kMaxDepth = 40;
+
+// Largest value seen, shared by all threads (for pruning), plus where it was.
+struct Lower {
+  std::atomic<double> value{0.0};
+  void raise(double v) {
+    double cur = value.load(std::memory_order_relaxed);
+    while (v > cur && !value.compare_exchange_weak(cur, v, std::memory_order_relaxed)) {
+    }
+  }
+  double get() const { return value.load(std::memory_order_relaxed); }
+};
+
+template <int D>
+struct Best {
+  double d = -1;
+  P<D> where{};
+  void offer(double v, const P<D>& q) {
+    if (v > d) d = v, where = q;
+  }
+};
+
+// ---------------------------------------------------------------- targets
+
+// I_L: voxel faces of one material, as a target set.
+template <int D>
+struct FaceTargets {
+  std::vector<BoxFace<D>> rects;
+  std::vector<std::int32_t> axis;
+  std::vector<IVec<D>> pos;
+  std::unordered_set<std::uint64_t> members;
+  IVec<D> pdims{};
+  Vec<D> scale{};
+  Bvh<D> bvh;
+
+  std::uint64_t key(int a, const IVec<D>& p) const {
+    std::uint64_t k = 0;
+    for (int b = D - 1; b >= 0; --b) k = k * static_cast<std::uint64_t>(pdims[b]) + static_cast<std::uint64_t>(p[b]);
+    return k * D + static_cast<std::uint64_t>(a);
+  }
+
+  void build(const std::vector<ImageFace<D>>& faces, const std::vector<std::int32_t>& ids, const IVec<D>& grid_dims,
+             const Vec<D>& sc) {
+    scale = sc;
+    for (int a = 0; a < D; ++a) pdims[a] = grid_dims[a] + 2;  // p[a] in [0, dims[a]]
+    rects.resize(ids.size());
+    axis.resize(ids.size());
+    pos.resize(ids.size());
+    members.reserve(ids.size() * 2);
+    std::vector<P<D>> lo(ids.size()), hi(ids.size());
+    for (std::size_t k = 0; k < ids.size(); ++k) {
+      const auto& f = faces[static_cast<std::size_t>(ids[k])];
+      axis[k] = f.axis;
+      pos[k] = f.p;
+      rects[k] = rect(f.axis, f.p, f.p);
+      lo[k] = rects[k].lo;
+      hi[k] = rects[k].hi;
+      members.insert(key(f.axis, f.p));
+    }
+    bvh.build(lo, hi);
+  }
+
+  // The rectangle covering the faces normal to `a` at p[a] over cells p0..p1 (inclusive).
+  BoxFace<D> rect(int a, const IVec<D>& p0, const IVec<D>& p1) const {
+    BoxFace<D> r;
+    r.axis = a;
+    r.c = static_cast<double>(p0[a]) * scale[a];
+    for (int b = 0; b < D; ++b) {
+      if (b == a) {
+        r.lo[b] = r.hi[b] = r.c;
+      } else {
+        r.lo[b] = static_cast<double>(p0[b]) * scale[b];
+        r.hi[b] = static_cast<double>(p1[b] + 1) * scale[b];
+      }
+    }
+    return r;
+  }
+
+  std::pair<double, std::int32_t> nearest(const P<D>& q) const {
+    return bvh.nearest(q, [&](std::int32_t i) { return geom::point_boxface_dist2<D>(q, rects[static_cast<std::size_t>(i)]); });
+  }
+
+  template <std::size_t N>
+  double upper(const std::array<P<D>, N>& corners, std::int32_t id) const {
+    const auto& r = rects[static_cast<std::size_t>(id)];
+    double ub = 0;
+    for (const auto& c : corners) ub = std::max(ub, geom::point_boxface_dist2<D>(c, r));
+    // A block of faces in the same plane spanning the piece's shadow, if the
+    // material's boundary contains all of them: a bigger convex candidate.
+    const int a = axis[static_cast<std::size_t>(id)];
+    IVec<D> p0 = pos[static_cast<std::size_t>(id)], p1 = p0;
+    std::int64_t cells = 1;
+    for (int b = 0; b < D; ++b) {
+      if (b == a) continue;
+      double mn = corners[0][b], mx = corners[0][b];
+      for (const auto& c : corners) mn = std::min(mn, c[b]), mx = std::max(mx, c[b]);
+      p0[b] = static_cast<std::int64_t>(std::floor(mn / scale[b]));
+      p1[b] = static_cast<std::int64_t>(std::ceil(mx / scale[b])) - 1;
+      p1[b] = std::max(p1[b], p0[b]);
+      p0[b] = std::max<std::int64_t>(p0[b], 0);
+      p1[b] = std::min<std::int64_t>(p1[b], pdims[b] - 3);
+      if (p1[b] < p0[b]) return std::sqrt(ub);
+      cells *= p1[b] - p0[b] + 1;
+    }
+    if (cells <= 64) {
+      bool all = true;
+      IVec<D> p = p0;
+      if constexpr (D == 3) {
+        const int b = (a + 1) % 3, c = (a + 2) % 3;
+        for (p[b] = p0[b]; p[b] <= p1[b] && all; ++p[b])
+          for (p[c] = p0[c]; p[c] <= p1[c] && all; ++p[c]) all = members.count(key(a, p)) > 0;
+      } else {
+        const int b = 1 - a;
+        for (p[b] = p0[b]; p[b] <= p1[b] && all; ++p[b]) all = members.count(key(a, p)) > 0;
+      }
+      if (all) {
+        const auto block = rect(a, p0, p1);
+        double ub2 = 0;
+        for (const auto& c : corners) ub2 = std::max(ub2, geom::point_boxface_dist2<D>(c, block));
+        ub = std::min(ub, ub2);
+      }
+    }
+    return std::sqrt(ub);
+  }
+};
+
+template <int D>
+double facet_dist2(const P<D>& q, const std::array<P<D>, D>& t) {
+  if constexpr (D == 3)
+    return geom::point_triangle_dist2(q, t[0], t[1], t[2]);
+  else
+    return geom::point_segment_dist2<2>(q, t[0], t[1]);
+}
+
+// M_L: mesh facets of one material, as a target set.
+template <int D>
+struct FacetTargets {
+  std::vector<std::array<P<D>, D>> tri;
+  std::vector<std::array<std::int32_t, D>> partners;  // coplanar neighbours with a convex union, -1 none
+  Bvh<D> bvh;
+
+  double slack = 0;
+
+  void build(const std::vector<MeshFacet<D>>& facets, const std::vector<std::int32_t>& ids,
+             const std::vector<Vec<D>>& pts, const std::vector<std::array<std::int64_t, D>>& ipts, double pair_slack) {
+    slack = pair_slack;
+    tri.resize(ids.size());
+    partners.assign(ids.size(), {});
+    for (auto& p : partners) p.fill(-1);
+    std::vector<P<D>> lo(ids.size()), hi(ids.size());
+    for (std::size_t k = 0; k < ids.size(); ++k) {
+      const auto& f = facets[static_cast<std::size_t>(ids[k])];
+      for (int j = 0; j < D; ++j) tri[k][j] = pts[static_cast<std::size_t>(f.v[j])];
+      lo[k] = hi[k] = tri[k][0];
+      for (const auto& v : tri[k])
+        for (int a = 0; a < D; ++a) lo[k][a] = std::min(lo[k][a], v[a]), hi[k][a] = std::max(hi[k][a], v[a]);
+    }
+    bvh.build(lo, hi);
+    find_partners(facets, ids, ipts);
+  }
+
+  // Facets sharing an edge (3D) or an endpoint (2D), coplanar, whose union is
+  // convex: their union is a convex candidate. Exact on the lattice.
+  void find_partners(const std::vector<MeshFacet<D>>& facets, const std::vector<std::int32_t>& ids,
+                     const std::vector<std::array<std::int64_t, D>>& ipts) {
+    auto ip = [&](std::int32_t v) { return ipts[static_cast<std::size_t>(v)]; };
+    // (shared element key, facet, index of the opposite vertex / far endpoint)
+    struct Inc {
+      std::int64_t a, b;
+      std::int32_t facet, other;
+    };
+    std::vector<Inc> inc;
+    for (std::size_t k = 0; k < ids.size(); ++k) {
+      const auto& v = facets[static_cast<std::size_t>(ids[k])].v;
+      if constexpr (D == 3) {
+        for (int e = 0; e < 3; ++e) {
+          const std::int32_t x = v[e], y = v[(e + 1) % 3];
+          inc.push_back({std::min(x, y), std::max(x, y), static_cast<std::int32_t>(k), v[(e + 2) % 3]});
+        }
+      } else {
+        inc.push_back({v[0], -1, static_cast<std::int32_t>(k), v[1]});
+        inc.push_back({v[1], -1, static_cast<std::int32_t>(k), v[0]});
+      }
+    }
+    std::sort(inc.begin(), inc.end(), [](const Inc& x, const Inc& y) {
+      return std::tie(x.a, x.b, x.facet) < std::tie(y.a, y.b, y.facet);
+    });
+    for (std::size_t b = 0; b < inc.size();) {
+      std::size_t e = b;
+      while (e < inc.size() && inc[e].a == inc[b].a && inc[e].b == inc[b].b) ++e;
+      for (std::size_t i = b; i < e; ++i)
+        for (std::size_t j = b; j < e; ++j) {
+          if (i == j) continue;
+          bool ok;
+          if constexpr (D == 3) {
+            const auto A = ip(static_cast<std::int32_t>(inc[i].a)), B = ip(static_cast<std::int32_t>(inc[i].b));
+            const auto C = ip(inc[i].other), Dd = ip(inc[j].other);
+            ok = convex_pair(A, B, C, Dd);
+          } else {
+            const auto S = ip(static_cast<std::int32_t>(inc[i].a)), A = ip(inc[i].other), B = ip(inc[j].other);
+            // A-S-B collinear with S between A and B: the union is one segment.
+            const geom::i128 cr = geom::i128(S[0] - A[0]) * (B[1] - A[1]) - geom::i128(S[1] - A[1]) * (B[0] - A[0]);
+            const geom::i128 dt = geom::i128(S[0] - A[0]) * (B[0] - S[0]) + geom::i128(S[1] - A[1]) * (B[1] - S[1]);
+            ok = cr == 0 && dt > 0;
+          }
+          if (!ok) continue;
+          auto& slots = partners[static_cast<std::size_t>(inc[i].facet)];
+          for (auto& s : slots)
+            if (s < 0) {
+              s = inc[j].facet;
+              break;
+            }
+        }
+      b = e;
+    }
+  }
+
+  static bool convex_pair(const geom::I3& a, const geom::I3& b, const geom::I3& c, const geom::I3& d) {
+    if (geom::orient3d(a, b, c, d) != 0) return false;
+    // Project on the plane of the dominant normal component.
+    const geom::i128 ux = b[0] - a[0], uy = b[1] - a[1], uz = b[2] - a[2];
+    const geom::i128 vx = c[0] - a[0], vy = c[1] - a[1], vz = c[2] - a[2];
+    const geom::i128 nx = uy * vz - uz * vy, ny = uz * vx - ux * vz, nz = ux * vy - uy * vx;
+    const geom::i128 ax = nx < 0 ? -nx : nx, ay = ny < 0 ? -ny : ny, az = nz < 0 ? -nz : nz;
+    if (ax == 0 && ay == 0 && az == 0) return false;  // degenerate facet
+    const int drop = (ax >= ay && ax >= az) ? 0 : (ay >= az ? 1 : 2);
+    auto pr = [&](const geom::I3& p) {
+      return geom::I2{p[(drop + 1) % 3], p[(drop + 2) % 3]};
+    };
+    const auto A = pr(a), B = pr(b), C = pr(c), Dd = pr(d);
+    const int s1 = geom::orient2d(A, B, C), s2 = geom::orient2d(A, B, Dd);
+    if (s1 * s2 >= 0) return false;  // same side: overlapping, not a quad
+    const int s3 = geom::orient2d(C, Dd, A), s4 = geom::orient2d(C, Dd, B);
+    return s3 * s4 <= 0;
+  }
+
+  std::pair<double, std::int32_t> nearest(const P<D>& q) const {
+    return bvh.nearest(q, [&](std::int32_t i) { return facet_dist2<D>(q, tri[static_cast<std::size_t>(i)]); });
+  }
+
+  template <std::size_t N>
+  double upper(const std::array<P<D>, N>& corners, std::int32_t id) const {
+    const auto& t = tri[static_cast<std::size_t>(id)];
+    double ub = 0;
+    for (const auto& c : corners) ub = std::max(ub, facet_dist2<D>(c, t));
+    for (std::int32_t j : partners[static_cast<std::size_t>(id)]) {
+      if (j < 0) break;
+      const auto& u = tri[static_cast<std::size_t>(j)];
+      double ub2 = 0;
+      for (const auto& c : corners) ub2 = std::max(ub2, std::min(facet_dist2<D>(c, t), facet_dist2<D>(c, u)));
+      // The pair is convex after rounding to the predicate lattice; the true
+      // facets are within `slack`/2 of the rounded ones.
+      const double s2 = std::sqrt(ub2) + slack;
+      ub = std::min(ub, s2 * s2);
+    }
+    return std::sqrt(ub);
+  }
+};
+
+// ---------------------------------------------------------------- pieces
+
+// A simplex piece (triangle in 3D, segment in 2D) of a mesh facet.
+template <int D>
+struct SimplexPiece {
+  static constexpr std::size_t N = D;
+  std::array<P<D>, D> c;
+  P<D> centre() const {
+    P<D> m{};
+    for (const auto& v : c)
+      for (int a = 0; a < D; ++a) m[a] += v[a] / D;
+    return m;
+  }
+  template <class F>
+  void split(F&& push) const {
+    auto mid = [](const P<D>& x, const P<D>& y) {
+      P<D> m{};
+      for (int a = 0; a < D; ++a) m[a] = 0.5 * (x[a] + y[a]);
+      return m;
+    };
+    if constexpr (D == 3) {
+      const auto ab = mid(c[0], c[1]), bc = mid(c[1], c[2]), ca = mid(c[2], c[0]);
+      push(SimplexPiece{{c[0], ab, ca}});
+      push(SimplexPiece{{ab, c[1], bc}});
+      push(SimplexPiece{{ca, bc, c[2]}});
+      push(SimplexPiece{{ab, bc, ca}});
+    } else {
+      const auto m = mid(c[0], c[1]);
+      push(SimplexPiece{{c[0], m}});
+      push(SimplexPiece{{m, c[1]}});
+    }
+  }
+};
+
+// A box-face piece (rectangle in 3D, segment in 2D) of a voxel face.
+template <int D>
+struct BoxPiece {
+  static constexpr std::size_t N = std::size_t(1) << (D - 1);
+  std::array<P<D>, N> c;  // corners; c[0] = lo, c[N-1] = hi
+  int axis;
+  static BoxPiece from(const BoxFace<D>& f) {
+    BoxPiece p;
+    p.axis = f.axis;
+    for (std::size_t k = 0; k < N; ++k) {
+      int bit = 0;
+      for (int a = 0; a < D; ++a) {
+        if (a == f.axis) {
+          p.c[k][a] = f.c;
+        } else {
+          p.c[k][a] = ((k >> bit) & 1) ? f.hi[a] : f.lo[a];
+          ++bit;
+        }
+      }
+    }
+    return p;
+  }
+  P<D> centre() const {
+    P<D> m{};
+    for (int a = 0; a < D; ++a) m[a] = 0.5 * (c[0][a] + c[N - 1][a]);
+    return m;
+  }
+  template <class F>
+  void split(F&& push) const {
+    const P<D> m = centre();
+    for (std::size_t k = 0; k < N; ++k) {
+      BoxFace<D> f;
+      f.axis = axis;
+      f.c = c[0][axis];
+      int bit = 0;
+      for (int a = 0; a < D; ++a) {
+        if (a == axis) {
+          f.lo[a] = f.hi[a] = f.c;
+          continue;
+        }
+        const bool upper = (k >> bit++) & 1;
+        f.lo[a] = upper ? m[a] : c[0][a];
+        f.hi[a] = upper ? c[N - 1][a] : m[a];
+      }
+      push(from(f));
+    }
+  }
+};
+
+template <int D, std::size_t N>
+double radius(const std::array<P<D>, N>& c, const P<D>& m) {
+  double r = 0;
+  for (const auto& v : c) r = std::max(r, geom::dist2<D>(v, m));
+  return std::sqrt(r);
+}
+
+// h(sources, targets) with a certified bracket.
+template <int D, class Piece, class Targets>
+DirectedDistance directed(const std::vector<Piece>& sources, const Targets& targets, double tol) {
+  DirectedDistance out;
+  if (sources.empty()) {
+    out.defined = false;
+    return out;
+  }
+  if (targets.bvh.nodes.empty()) {
+    out.infinite = true;
+    out.lo = out.hi = std::numeric_limits<double>::infinity();
+    return out;
+  }
+  const std::size_t n = sources.size();
+  Lower lower;
+  tbb::combinable<Best<D>> best;
+  std::vector<double> ub(n);
+
+  // Phase 1: centre of every primitive.
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 512), [&](const auto& r) {
+    auto& b = best.local();
+    for (std::size_t i = r.begin(); i != r.end(); ++i) {
+      const auto& s = sources[i];
+      const P<D> m = s.centre();
+      const auto [d2, id] = targets.nearest(m);
+      const double d = std::sqrt(d2);
+      lower.raise(d);
+      b.offer(d, m);
+      ub[i] = std::min(targets.upper(s.c, id), d + radius<D>(s.c, m));
+    }
+  });
+  // Phase 2: corners of the unresolved ones, raising the lower bound before refining.
+  const double tol0 = tol;
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 256), [&](const auto& r) {
+    auto& b = best.local();
+    for (std::size_t i = r.begin(); i != r.end(); ++i) {
+      if (ub[i] <= lower.get() + tol0) continue;
+      for (const auto& c : sources[i].c) {
+        const auto [d2, id] = targets.nearest(c);
+        const double d = std::sqrt(d2);
+        lower.raise(d);
+        b.offer(d, c);
+        ub[i] = std::min(ub[i], targets.upper(sources[i].c, id));
+      }
+    }
+  });
+  // Phase 3: branch and bound on what is left.
+  tbb::combinable<double> high([] { return 0.0; });
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 64), [&](const auto& r) {
+    auto& b = best.local();
+    auto& h = high.local();
+    std::vector<std::pair<Piece, int>> stack;
+    for (std::size_t i = r.begin(); i != r.end(); ++i) {
+      if (ub[i] <= lower.get() + tol) {
+        h = std::max(h, ub[i]);
+        continue;
+      }
+      stack.clear();
+      sources[i].split([&](const Piece& p) { stack.emplace_back(p, 1); });
+      while (!stack.empty()) {
+        auto [p, depth] = stack.back();
+        stack.pop_back();
+        const P<D> m = p.centre();
+        const double rad = radius<D>(p.c, m);
+        const auto [d2, id] = targets.nearest(m);
+        const double d = std::sqrt(d2);
+        lower.raise(d);
+        b.offer(d, m);
+        double u = std::min(targets.upper(p.c, id), d + rad);
+        if (u > lower.get() + tol) {
+          for (const auto& c : p.c) {
+            const auto [cd2, cid] = targets.nearest(c);
+            const double cd = std::sqrt(cd2);
+            lower.raise(cd);
+            b.offer(cd, c);
+            u = std::min(u, targets.upper(p.c, cid));
+          }
+        }
+        if (u <= lower.get() + tol || rad <= 0.5 * tol || depth >= kMaxDepth) {
+          h = std::max(h, u);
+          continue;
+        }
+        p.split([&](const Piece& q) { stack.emplace_back(q, depth + 1); });
+      }
+    }
+  });
+  Best<D> all;
+  best.combine_each([&](const Best<D>& b) {
+    if (b.d > all.d || (b.d == all.d && b.where < all.where)) all = b;
+  });
+  out.lo = std::max(0.0, all.d);
+  out.hi = std::max(out.lo, high.combine([](double x, double y) { return std::max(x, y); }));
+  for (int a = 0; a < D; ++a) out.where[static_cast<std::size_t>(a)] = all.where[a];
+  return out;
+}
+
+
+// Decides for every source piece whether max over it of the distance to the
+// targets is certainly <= bound (refining up to `tol` of slack, which counts
+// against the piece: a piece whose upper bound stays above `bound` is reported).
+// Returns one flag per source: 1 = violates (or cannot be certified).
+template <int D, class Piece, class Targets>
+std::vector<char> violations(const std::vector<Piece>& sources, const Targets& targets, double bound, double tol) {
+  std::vector<char> bad(sources.size(), 0);
+  if (sources.empty()) return bad;
+  if (targets.bvh.nodes.empty()) {
+    std::fill(bad.begin(), bad.end(), 1);
+    return bad;
+  }
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, sources.size(), 64), [&](const auto& r) {
+    std::vector<std::pair<Piece, int>> stack;
+    for (std::size_t i = r.begin(); i != r.end(); ++i) {
+      stack.clear();
+      stack.emplace_back(sources[i], 0);
+      while (!stack.empty()) {
+        auto [p, depth] = stack.back();
+        stack.pop_back();
+        const P<D> m = p.centre();
+        const double rad = radius<D>(p.c, m);
+        const auto [d2, id] = targets.nearest(m);
+        const double d = std::sqrt(d2);
+        if (d > bound) {  // a point of the piece is certainly too far
+          bad[i] = 1;
+          break;
+        }
+        double u = std::min(targets.upper(p.c, id), d + rad);
+        if (u > bound) {
+          for (const auto& c : p.c) {
+            const auto [cd2, cid] = targets.nearest(c);
+            if (std::sqrt(cd2) > bound) {
+              u = std::numeric_limits<double>::infinity();
+              break;
+            }
+            u = std::min(u, targets.upper(p.c, cid));
+          }
+          if (std::isinf(u)) {
+            bad[i] = 1;
+            break;
+          }
+        }
+        if (u <= bound) continue;
+        if (rad <= 0.5 * tol || depth >= kMaxDepth) {
+          bad[i] = 1;
+          break;
+        }
+        p.split([&](const Piece& q) { stack.emplace_back(q, depth + 1); });
+      }
+    }
+  });
+  return bad;
+}
+
+}  // namespace hord::detail::engine

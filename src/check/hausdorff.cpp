@@ -1,0 +1,58 @@
+#include "check/hausdorff.hpp"
+
+#include "check/distance_engine.hpp"
+
+#include <tbb/combinable.h>
+#include <tbb/parallel_for.h>
+
+#include <algorithm>
+#include <atomic>
+#include <cmath>
+#include <map>
+#include <unordered_set>
+
+#include "geometry/bvh.hpp"
+#include "geometry/distance.hpp"
+#include "geometry/predicates.hpp"
+
+namespace hord::detail {
+
+
+using namespace engine;
+
+template <int D>
+std::vector<MaterialFidelity> hausdorff_per_material(const HausdorffInput<D>& in) {
+  const auto& faces = *in.faces;
+  const auto& facets = *in.facets;
+  std::map<std::int32_t, std::pair<std::vector<std::int32_t>, std::vector<std::int32_t>>> per;  // label -> (faces, facets)
+  for (std::size_t i = 0; i < faces.size(); ++i)
+    for (Label l : {faces[i].below, faces[i].above})
+      if (l != in.background) per[l].first.push_back(static_cast<std::int32_t>(i));
+  for (std::size_t i = 0; i < facets.size(); ++i)
+    if (facets[i].inside != in.background) per[facets[i].inside].second.push_back(static_cast<std::int32_t>(i));
+
+  std::vector<MaterialFidelity> out;
+  for (const auto& [label, ids] : per) {
+    MaterialFidelity mf;
+    mf.label = label;
+    FaceTargets<D> image;
+    image.build(faces, ids.first, in.grid->dims, in.scale);
+    FacetTargets<D> mesh;
+    mesh.build(facets, ids.second, *in.points, *in.ipoints, in.pair_slack);
+
+    std::vector<SimplexPiece<D>> mesh_pieces(ids.second.size());
+    for (std::size_t k = 0; k < ids.second.size(); ++k) mesh_pieces[k].c = mesh.tri[k];
+    std::vector<BoxPiece<D>> image_pieces(ids.first.size());
+    for (std::size_t k = 0; k < ids.first.size(); ++k) image_pieces[k] = BoxPiece<D>::from(image.rects[k]);
+
+    mf.mesh_to_image = directed<D>(mesh_pieces, image, in.tolerance);
+    mf.image_to_mesh = directed<D>(image_pieces, mesh, in.tolerance);
+    out.push_back(mf);
+  }
+  return out;
+}
+
+template std::vector<MaterialFidelity> hausdorff_per_material(const HausdorffInput<2>&);
+template std::vector<MaterialFidelity> hausdorff_per_material(const HausdorffInput<3>&);
+
+}  // namespace hord::detail

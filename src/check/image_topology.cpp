@@ -1,0 +1,232 @@
+// Invariants of the image as a union of closed voxel cubes (squares in 2D).
+#include <tbb/combinable.h>
+#include <tbb/parallel_for.h>
+
+#include <algorithm>
+#include <map>
+#include <unordered_map>
+
+#include "check/boundary_elements.hpp"
+#include "complex_invariants.hpp"
+#include "hord/topology.hpp"
+
+namespace hord {
+
+namespace {
+
+template <int D>
+IVec<D> unlinear(std::int64_t k, const IVec<D>& dims) {
+  IVec<D> i{};
+  for (int a = 0; a < D; ++a) i[a] = k % dims[a], k /= dims[a];
+  return i;
+}
+
+template <int D>
+std::int64_t linear(const IVec<D>& i, const IVec<D>& dims) {
+  std::int64_t k = i[D - 1];
+  for (int a = D - 2; a >= 0; --a) k = k * dims[a] + i[a];
+  return k;
+}
+
+}  // namespace
+
+template <int D>
+TopologyInvariants image_topology(const IsoGrid<D>& g, Label background) {
+  using detail::GroupedCell;
+  const IVec<D> dims = g.dims;
+  const std::int64_t n = g.size();
+  TopologyInvariants out;
+  out.background = background;
+
+  const std::vector<Label> lab = detail::grid_labels(g);
+
+  // Region components: closed cubes touching anywhere are connected, so unite
+  // with all 3^D - 1 neighbours (the forward half suffices).
+  std::vector<IVec<D>> offsets;
+  {
+    IVec<D> o{};
+    const int total = D == 3 ? 27 : 9;
+    for (int c = 0; c < total; ++c) {
+      int r = c;
+      for (int a = 0; a < D; ++a) o[a] = r % 3 - 1, r /= 3;
+      std::int64_t key = 0;
+      for (int a = D - 1; a >= 0; --a) key = key * 3 + o[a];
+      if (key > 0) offsets.push_back(o);
+    }
+  }
+  detail::UnionFind uf(static_cast<std::size_t>(n));
+  for (std::int64_t k = 0; k < n; ++k) {
+    const Label l = lab[static_cast<std::size_t>(k)];
+    if (l == background) continue;
+    const IVec<D> i = unlinear<D>(k, dims);
+    for (const auto& o : offsets) {
+      IVec<D> j{};
+      bool in = true;
+      for (int a = 0; a < D; ++a) {
+        j[a] = i[a] + o[a];
+        if (j[a] < 0 || j[a] >= dims[a]) in = false;
+      }
+      if (!in) continue;
+      const std::int64_t kj = linear<D>(j, dims);
+      if (lab[static_cast<std::size_t>(kj)] == l) uf.unite(static_cast<std::int32_t>(k), static_cast<std::int32_t>(kj));
+    }
+  }
+  // Compact component ids; per label the list of its components.
+  std::vector<std::int32_t> comp(static_cast<std::size_t>(n), -1);
+  std::vector<Label> comp_label;
+  std::vector<std::int64_t> label_cells(kMaxLabel + 1, 0);
+  for (std::int64_t k = 0; k < n; ++k) {
+    const Label l = lab[static_cast<std::size_t>(k)];
+    if (l == background) continue;
+    ++label_cells[l];
+    const auto r = static_cast<std::size_t>(uf.find(static_cast<std::int32_t>(k)));
+    if (comp[r] < 0) {
+      comp[r] = static_cast<std::int32_t>(comp_label.size());
+      comp_label.push_back(l);
+    }
+    comp[static_cast<std::size_t>(k)] = comp[r];
+  }
+  uf.parent = {};
+  const std::size_t ncomp = comp_label.size();
+
+  // Euler characteristic per component: every lattice cell of dimension k in
+  // the closure of a component adds (-1)^k. A lattice cell is a point p and a
+  // set S of axes it spans; its incident voxels vary in the axes not in S.
+  IVec<D> pdims{};
+  for (int a = 0; a < D; ++a) pdims[a] = dims[a] + 1;
+  std::int64_t npoints = 1;
+  for (auto d : pdims) npoints *= d;
+  tbb::combinable<std::vector<std::int64_t>> chi_local([&] { return std::vector<std::int64_t>(ncomp, 0); });
+  tbb::parallel_for(tbb::blocked_range<std::int64_t>(0, npoints, 1 << 14), [&](const auto& r) {
+    auto& chi = chi_local.local();
+    for (std::int64_t kp = r.begin(); kp != r.end(); ++kp) {
+      const IVec<D> p = unlinear<D>(kp, pdims);
+      // Most lattice points of a segmentation touch background only.
+      bool any = false;
+      for (int c = 0; c < (1 << D) && !any; ++c) {
+        IVec<D> v{};
+        bool in = true;
+        for (int a = 0; a < D; ++a) {
+          v[a] = p[a] - 1 + ((c >> a) & 1);
+          if (v[a] < 0 || v[a] >= dims[a]) in = false;
+        }
+        any = in && comp[static_cast<std::size_t>(linear<D>(v, dims))] >= 0;
+      }
+      if (!any) continue;
+      for (int S = 0; S < (1 << D); ++S) {
+        bool valid = true;
+        int dim = 0;
+        for (int a = 0; a < D; ++a)
+          if (S >> a & 1) {
+            ++dim;
+            if (p[a] >= dims[a]) valid = false;
+          }
+        if (!valid) continue;
+        std::int32_t seen[8];
+        int nseen = 0;
+        const int free_axes = D - dim;
+        for (int c = 0; c < (1 << free_axes); ++c) {
+          IVec<D> v{};
+          int bit = 0;
+          bool in = true;
+          for (int a = 0; a < D; ++a) {
+            if (S >> a & 1) {
+              v[a] = p[a];
+            } else {
+              v[a] = p[a] - 1 + ((c >> bit++) & 1);
+            }
+            if (v[a] < 0 || v[a] >= dims[a]) in = false;
+          }
+          if (!in) continue;
+          const std::int32_t cc = comp[static_cast<std::size_t>(linear<D>(v, dims))];
+          if (cc < 0) continue;
+          bool dup = false;
+          for (int s = 0; s < nseen; ++s) dup |= seen[s] == cc;
+          if (!dup) seen[nseen++] = cc;
+        }
+        const std::int64_t sign = (dim & 1) ? -1 : 1;
+        for (int s = 0; s < nseen; ++s) chi[static_cast<std::size_t>(seen[s])] += sign;
+      }
+    }
+  });
+  std::vector<std::int64_t> chi(ncomp, 0);
+  chi_local.combine_each([&](const std::vector<std::int64_t>& c) {
+    for (std::size_t i = 0; i < ncomp; ++i) chi[i] += c[i];
+  });
+
+  std::map<Label, std::size_t> mat_index;
+  for (int l = 0; l <= kMaxLabel; ++l) {
+    if (label_cells[l] == 0) continue;
+    mat_index[static_cast<Label>(l)] = out.materials.size();
+    MaterialTopology m;
+    m.label = l;
+    m.cells = label_cells[l];
+    out.materials.push_back(m);
+  }
+  for (std::size_t c = 0; c < ncomp; ++c) out.materials[mat_index[comp_label[c]]].region.euler.push_back(chi[c]);
+  for (auto& m : out.materials) std::sort(m.region.euler.begin(), m.region.euler.end());
+  comp = {};
+
+  // Interfaces and material boundaries: voxel faces (pixel edges) between
+  // different labels; each face as a closed quad (segment) of lattice points.
+  constexpr int K = D == 3 ? 4 : 2;
+  struct Face {
+    Label lo, hi;
+    std::array<std::int64_t, K> v;
+  };
+  std::vector<Face> faces;
+  for (const auto& f : detail::image_faces(g, lab, background)) {
+    Face q{std::min(f.below, f.above), std::max(f.below, f.above), {}};
+    IVec<D> c = f.p;
+    if constexpr (D == 3) {
+      const int b = (f.axis + 1) % 3, cc = (f.axis + 2) % 3;
+      q.v[0] = linear<D>(c, pdims);
+      c[b] += 1;
+      q.v[1] = linear<D>(c, pdims);
+      c[cc] += 1;
+      q.v[2] = linear<D>(c, pdims);
+      c[b] -= 1;
+      q.v[3] = linear<D>(c, pdims);
+    } else {
+      q.v[0] = linear<D>(c, pdims);
+      c[1 - f.axis] += 1;
+      q.v[1] = linear<D>(c, pdims);
+    }
+    faces.push_back(q);
+  }
+
+  // Groups: one per label pair, one per material boundary.
+  std::map<std::pair<Label, Label>, std::int32_t> pair_group;
+  for (const auto& f : faces) pair_group.emplace(std::make_pair(f.lo, f.hi), 0);
+  std::int32_t ng = 0;
+  for (auto& [key, id] : pair_group) id = ng++;
+  std::vector<std::int32_t> bnd_group(kMaxLabel + 1, -1);
+  for (const auto& m : out.materials) bnd_group[static_cast<std::size_t>(m.label)] = ng++;
+  std::vector<std::int64_t> group_facets(static_cast<std::size_t>(ng), 0);
+  std::vector<GroupedCell<K>> cells;
+  cells.reserve(faces.size() * 3);
+  for (const auto& f : faces) {
+    const std::int32_t pg = pair_group[{f.lo, f.hi}];
+    cells.push_back({pg, f.v});
+    for (Label l : {f.lo, f.hi})
+      if (l != background) cells.push_back({bnd_group[l], f.v});
+  }
+  faces = {};
+  for (const auto& c : cells) ++group_facets[static_cast<std::size_t>(c.group)];
+  auto inv = detail::complex_invariants<K>(std::move(cells), ng);
+  for (const auto& [key, id] : pair_group) {
+    InterfaceTopology t;
+    t.a = key.first;
+    t.b = key.second;
+    t.facets = group_facets[static_cast<std::size_t>(id)];
+    t.complex = inv[static_cast<std::size_t>(id)];
+    out.interfaces.push_back(t);
+  }
+  for (auto& m : out.materials) m.boundary = inv[static_cast<std::size_t>(bnd_group[static_cast<std::size_t>(m.label)])];
+  return out;
+}
+
+template TopologyInvariants image_topology(const IsoGrid<2>&, Label);
+template TopologyInvariants image_topology(const IsoGrid<3>&, Label);
+
+}  // namespace hord

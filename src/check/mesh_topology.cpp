@@ -1,0 +1,178 @@
+// Invariants of a labelled simplicial mesh as a union of closed cells.
+#include <tbb/combinable.h>
+#include <tbb/parallel_for.h>
+
+#include <algorithm>
+#include <map>
+
+#include "check/boundary_elements.hpp"
+#include "complex_invariants.hpp"
+#include "hord/mesh_adjacency.hpp"
+#include "hord/topology.hpp"
+
+namespace hord {
+
+namespace {
+template <int D>
+bool degenerate(const std::array<std::int32_t, D + 1>& c) {
+  for (int i = 0; i <= D; ++i)
+    for (int j = i + 1; j <= D; ++j)
+      if (c[i] == c[j]) return true;
+  return false;
+}
+}  // namespace
+
+template <int D>
+TopologyInvariants mesh_topology(const Mesh<D>& mesh, std::int32_t background, const VertexCells* incidence,
+                                 const std::vector<std::int32_t>* neighbors) {
+  using detail::GroupedCell;
+  TopologyInvariants out;
+  out.background = background;
+  const std::size_t ncells = mesh.cells.size(), npts = mesh.points.size();
+  // Cells with a repeated vertex are not simplices; validity reports them and
+  // topology leaves them out.
+  std::vector<char> use(ncells);
+  for (std::size_t c = 0; c < ncells; ++c) use[c] = mesh.labels[c] != background && !degenerate<D>(mesh.cells[c]);
+
+  VertexCells own_vc;
+  if (!incidence) own_vc = vertex_cells<D>(npts, mesh.cells);
+  const VertexCells& vc = incidence ? *incidence : own_vc;
+
+  // Region components: same-label cells sharing a vertex are connected.
+  detail::UnionFind uf(ncells);
+  for (std::size_t v = 0; v < npts; ++v) {
+    for (std::int64_t i = vc.offsets[v]; i < vc.offsets[v + 1]; ++i) {
+      const std::int32_t c = vc.cells[static_cast<std::size_t>(i)];
+      if (!use[static_cast<std::size_t>(c)]) continue;
+      for (std::int64_t j = vc.offsets[v]; j < i; ++j) {
+        const std::int32_t o = vc.cells[static_cast<std::size_t>(j)];
+        if (use[static_cast<std::size_t>(o)] && mesh.labels[static_cast<std::size_t>(o)] == mesh.labels[static_cast<std::size_t>(c)]) {
+          uf.unite(c, o);
+          break;  // o is already united with every earlier same-label cell
+        }
+      }
+    }
+  }
+  std::vector<std::int32_t> comp(ncells, -1);
+  std::vector<std::int32_t> comp_label;
+  std::map<std::int32_t, std::int64_t> label_cells;
+  for (std::size_t c = 0; c < ncells; ++c) {
+    if (mesh.labels[c] == background) continue;
+    ++label_cells[mesh.labels[c]];
+    if (!use[c]) continue;
+    const auto r = static_cast<std::size_t>(uf.find(static_cast<std::int32_t>(c)));
+    if (comp[r] < 0) {
+      comp[r] = static_cast<std::int32_t>(comp_label.size());
+      comp_label.push_back(mesh.labels[c]);
+    }
+    comp[c] = comp[r];
+  }
+  uf.parent = {};
+  const std::size_t ncomp = comp_label.size();
+
+  // χ per component, counted at each vertex v over the simplices whose lowest
+  // vertex is v: v itself, edges (v,w), faces (v,w1,w2), cells.
+  tbb::combinable<std::vector<std::int64_t>> chi_local([&] { return std::vector<std::int64_t>(ncomp, 0); });
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, npts, 1024), [&](const auto& r) {
+    auto& chi = chi_local.local();
+    std::vector<std::pair<std::int32_t, std::int32_t>> inc;   // (component, cell)
+    std::vector<std::int32_t> w;
+    std::vector<std::pair<std::int32_t, std::int32_t>> f;
+    for (std::size_t v = r.begin(); v != r.end(); ++v) {
+      inc.clear();
+      for (std::int64_t i = vc.offsets[v]; i < vc.offsets[v + 1]; ++i) {
+        const std::int32_t c = vc.cells[static_cast<std::size_t>(i)];
+        if (use[static_cast<std::size_t>(c)]) inc.emplace_back(comp[static_cast<std::size_t>(c)], c);
+      }
+      std::sort(inc.begin(), inc.end());
+      const auto vi = static_cast<std::int32_t>(v);
+      for (std::size_t b = 0; b < inc.size();) {
+        std::size_t e = b;
+        while (e < inc.size() && inc[e].first == inc[b].first) ++e;
+        std::int64_t x = 1;  // the vertex
+        w.clear();
+        f.clear();
+        for (std::size_t k = b; k < e; ++k) {
+          const auto& cell = mesh.cells[static_cast<std::size_t>(inc[k].second)];
+          bool lowest = true;
+          for (auto u : cell) {
+            if (u > vi) w.push_back(u);
+            if (u < vi) lowest = false;
+          }
+          if (lowest) x += (D & 1) ? -1 : 1;  // the cell itself
+          if constexpr (D == 3) {
+            for (int i = 0; i < 4; ++i)
+              for (int j = i + 1; j < 4; ++j)
+                if (cell[i] > vi && cell[j] > vi) f.emplace_back(std::min(cell[i], cell[j]), std::max(cell[i], cell[j]));
+          }
+        }
+        std::sort(w.begin(), w.end());
+        x -= std::unique(w.begin(), w.end()) - w.begin();
+        if constexpr (D == 3) {
+          std::sort(f.begin(), f.end());
+          x += std::unique(f.begin(), f.end()) - f.begin();
+        }
+        chi[static_cast<std::size_t>(inc[b].first)] += x;
+        b = e;
+      }
+    }
+  });
+  std::vector<std::int64_t> chi(ncomp, 0);
+  chi_local.combine_each([&](const std::vector<std::int64_t>& c) {
+    for (std::size_t i = 0; i < ncomp; ++i) chi[i] += c[i];
+  });
+
+  std::map<std::int32_t, std::size_t> mat_index;
+  for (const auto& [l, count] : label_cells) {
+    mat_index[l] = out.materials.size();
+    MaterialTopology m;
+    m.label = l;
+    m.cells = count;
+    out.materials.push_back(m);
+  }
+  for (std::size_t c = 0; c < ncomp; ++c) out.materials[mat_index[comp_label[c]]].region.euler.push_back(chi[c]);
+  for (auto& m : out.materials) std::sort(m.region.euler.begin(), m.region.euler.end());
+
+  // Interfaces and boundaries from facet adjacency.
+  std::vector<std::int32_t> own_nb;
+  if (!neighbors) own_nb = facet_neighbors<D>(npts, mesh.cells, &vc);
+  const std::vector<std::int32_t>& nb = neighbors ? *neighbors : own_nb;
+  std::map<std::pair<std::int32_t, std::int32_t>, std::int32_t> pair_group;
+  std::map<std::int32_t, std::int32_t> bnd_group;
+  std::int32_t ng = 0;
+  for (const auto& m : out.materials) bnd_group[m.label] = ng++;
+  std::vector<GroupedCell<D>> cells;
+  auto group_of_pair = [&](std::int32_t a, std::int32_t b) {
+    auto [it, fresh] = pair_group.emplace(std::make_pair(std::min(a, b), std::max(a, b)), ng);
+    if (fresh) ++ng;
+    return it->second;
+  };
+  for (const auto& f : detail::mesh_boundary_facets(mesh, nb, use, background)) {
+    GroupedCell<D> gc{bnd_group[f.inside], {}};
+    for (int k = 0; k < D; ++k) gc.v[k] = f.v[k];
+    cells.push_back(gc);
+    // Each interface facet once: from its lower-label side, or from the material against background.
+    if (f.outside == background || f.inside < f.outside) {
+      gc.group = group_of_pair(f.inside, f.outside);
+      cells.push_back(gc);
+    }
+  }
+  std::vector<std::int64_t> group_facets(static_cast<std::size_t>(ng), 0);
+  for (const auto& c : cells) ++group_facets[static_cast<std::size_t>(c.group)];
+  auto inv = detail::complex_invariants<D>(std::move(cells), ng);
+  for (const auto& [key, id] : pair_group) {
+    InterfaceTopology t;
+    t.a = key.first;
+    t.b = key.second;
+    t.facets = group_facets[static_cast<std::size_t>(id)];
+    t.complex = inv[static_cast<std::size_t>(id)];
+    out.interfaces.push_back(t);
+  }
+  for (auto& m : out.materials) m.boundary = inv[static_cast<std::size_t>(bnd_group[m.label])];
+  return out;
+}
+
+template TopologyInvariants mesh_topology(const Mesh<2>&, std::int32_t, const VertexCells*, const std::vector<std::int32_t>*);
+template TopologyInvariants mesh_topology(const Mesh<3>&, std::int32_t, const VertexCells*, const std::vector<std::int32_t>*);
+
+}  // namespace hord
