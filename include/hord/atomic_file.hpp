@@ -11,8 +11,15 @@ namespace hord {
 // Calls write(tmp_path) and, if it succeeds, renames tmp_path to path. On any
 // failure (error returned or exception thrown) the temporary is removed and
 // `path` is left untouched.
+//
+// The temporary is PATH.tmp-XXXXXXXX. With a non-empty `temp_suffix` it is
+// DIR/.STEM.tmp-XXXXXXXX<temp_suffix> instead, STEM being the file name less
+// a trailing temp_suffix (compared ignoring case): e.g. "out/Seg.NII.GZ" with
+// ".nii.gz" writes "out/.Seg.tmp-1a2b3c4d.nii.gz". For writers that choose the
+// format or the compression by the file name, as ITK's do.
 Result<void> write_atomically(const std::string& path,
-                              const std::function<Result<void>(const std::string& tmp_path)>& write);
+                              const std::function<Result<void>(const std::string& tmp_path)>& write,
+                              const std::string& temp_suffix = {});
 
 // Binary output stream with error checking, for writers.
 class OutFile {

@@ -1,10 +1,20 @@
 // Reading and writing label images.
 //
 // Readers: NIfTI (.nii, .nii.gz), NRRD (.nrrd, .nhdr), MetaImage (.mha, .mhd),
-// PNG and TIFF (2D) through ITK; CGAL's INR (.inr, .inr.gz) by a small reader of
-// our own. Integer-valued images (any integer type, or floats holding integers)
-// are accepted when every value lies in 0..65535; anything else is an error
-// naming the file and the problem.
+// PNG and TIFF (2D; a multi-page TIFF is 3D) through ITK; CGAL's INR (.inr,
+// .inr.gz) by a small reader of our own. Extensions are matched ignoring case.
+// Integer-valued images (any integer type, or floats holding integers) are
+// accepted when every value lies in 0..65535; anything else is an error
+// naming the file and the problem. Vector images are refused, except RGB(A)
+// images whose colour channels are equal everywhere (and alpha opaque), which
+// are read as grey. Palette (indexed) PNG/TIFF images give their indices.
+//
+// Geometry is ITK's (see image.hpp): for NIfTI this means the file's RAS
+// coordinates are reported as LPS (x and y negated), as in 3D Slicer and
+// ParaView. INR has no direction (always axis-aligned); its origin is CGAL's
+// TX/TY/TZ (XO/YO/ZO are used only when TX..TZ are absent).
+//
+// Every error is one line starting with the path: "path: what went wrong".
 #pragma once
 #include <cstdint>
 #include <string>
@@ -32,6 +42,10 @@ Result<Image3> read_label_image_3d(const std::string& path, const ImageReadOptio
 // Writes a label image as NIfTI (.nii, .nii.gz, via ITK) or INR (.inr, .inr.gz),
 // chosen by the extension. Labels are stored as uint8 when they fit, else uint16.
 // The file appears atomically (written under a temporary name, then renamed).
+// NIfTI keeps origin, spacing and direction as float32: they read back exactly
+// only when float-representable. INR keeps them exactly but is 3D only and
+// cannot store a direction other than the identity (both are errors). The
+// direction must be orthonormal.
 template <int D>
 Result<void> write_label_image(const LabelImage<D>& image, const std::string& path);
 

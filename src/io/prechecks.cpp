@@ -1,0 +1,458 @@
+// Checks ITK 5.2 does not make, done on the raw files before ITK reads them.
+// Each returns quietly when the file is not recognisably of its format (ITK
+// then rejects it) and throws Failure when it is but is broken.
+//
+// NIfTI-1:
+//  - niftilib silently turns a size of 0 into 1, so a "7 x 0 x 4" header would
+//    read as a 7 x 1 x 4 image;
+//  - a truncated .nii.gz reads "successfully" (the missing voxels are left as
+//    whatever the buffer held), so we make sure the data is all there by
+//    decompressing up to its end (without keeping it) first;
+//  - absurd sizes are refused here already, before ITK looks at them.
+// MetaImage: MetaIO prints "data not read completely" and ITK carries on, so
+//   we compare the data size the header implies with the file.
+// TIFF: a file cut inside its chain of page directories reads as an image with
+//   fewer pages (libtiff only warns), so we walk the directories and strips.
+// NRRD: a header claiming far more data than the file holds is refused before
+//   the voxel buffer is allocated (ITK itself reports short data well).
+// PNG: ITK 5.2 reads the PNG header without a libpng error handler, so any
+//   libpng error there (bad CRC, bad chunk, file cut short) abort()s the whole
+//   process. We validate everything libpng reads before the image data.
+#include <zlib.h>
+
+#include <algorithm>
+#include <array>
+#include <bit>
+#include <cctype>
+#include <cerrno>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <limits>
+#include <optional>
+#include <set>
+#include <sstream>
+#include <vector>
+
+#include <fmt/format.h>
+
+#include "io/image_io_internal.hpp"
+
+namespace hord::io {
+namespace {
+
+constexpr std::size_t kHeaderSize = 348;
+
+template <class T>
+T get(const unsigned char* p, bool swap) {
+  std::array<unsigned char, sizeof(T)> b;
+  std::memcpy(b.data(), p, sizeof(T));
+  if (swap) std::reverse(b.begin(), b.end());
+  T v;
+  std::memcpy(&v, b.data(), sizeof(T));
+  return v;
+}
+
+struct GzFile {
+  gzFile f = nullptr;
+  ~GzFile() {
+    if (f) gzclose(f);
+  }
+};
+
+}  // namespace
+
+void nifti_precheck(const std::string& path, bool gzip, std::int64_t max_voxels) {
+  GzFile in;
+  in.f = gzopen(path.c_str(), "rb");
+  if (!in.f) throw Failure(std::string("cannot open: ") + std::strerror(errno));
+  gzbuffer(in.f, 1 << 17);  // only allowed before the first read
+  std::array<unsigned char, kHeaderSize> h{};
+  const int got = gzread(in.f, h.data(), static_cast<unsigned>(h.size()));
+  if (got != static_cast<int>(h.size())) return;  // too short for NIfTI: ITK will say so
+  const auto size_le = get<std::int32_t>(h.data(), false);
+  const bool swap = size_le != static_cast<std::int32_t>(kHeaderSize);
+  if (swap && get<std::int32_t>(h.data(), true) != static_cast<std::int32_t>(kHeaderSize)) return;
+  if (std::memcmp(h.data() + 344, "n+1\0", 4) != 0) return;  // not a single-file NIfTI-1
+
+  const auto ndim = get<std::int16_t>(h.data() + 40, swap);
+  if (ndim < 1 || ndim > 7) return;  // ITK rejects it
+  std::vector<std::int64_t> dims;
+  for (int k = 1; k <= ndim; ++k) dims.push_back(get<std::int16_t>(h.data() + 40 + 2 * k, swap));
+  const std::int64_t voxels = checked_voxel_count(dims, max_voxels);
+
+  const auto bitpix = get<std::int16_t>(h.data() + 72, swap);
+  const auto vox_offset = get<float>(h.data() + 108, swap);
+  if (bitpix <= 0 || bitpix % 8 != 0 || !(vox_offset >= 0 && vox_offset < 1e12f)) return;  // ITK's problem
+  const auto voxel_bytes = static_cast<std::uintmax_t>(bitpix / 8);
+  const auto data_bytes = static_cast<std::uintmax_t>(voxels) * voxel_bytes;
+  const auto needed = static_cast<std::uintmax_t>(vox_offset) + data_bytes;
+
+  if (!gzip || gzdirect(in.f)) {
+    std::error_code ec;
+    const auto fsize = std::filesystem::file_size(path, ec);
+    if (!ec && fsize < needed)
+      throw Failure(fmt::format("file is truncated: {} voxels need {} bytes of data but the file has only {} "
+                                "bytes after the header",
+                                dims_string(dims), data_bytes,
+                                fsize > static_cast<std::uintmax_t>(vox_offset) ? fsize - static_cast<std::uintmax_t>(vox_offset) : 0));
+    return;
+  }
+  // Decompress (and discard) up to the end of the voxel data.
+  std::uintmax_t have = kHeaderSize;
+  std::vector<unsigned char> buf(std::size_t(1) << 18);
+  while (have < needed) {
+    const auto want = static_cast<unsigned>(std::min<std::uintmax_t>(buf.size(), needed - have));
+    const int r = gzread(in.f, buf.data(), want);
+    if (r <= 0) {
+      int code = 0;
+      const char* msg = gzerror(in.f, &code);
+      if (r < 0 && code != Z_BUF_ERROR)
+        throw Failure(fmt::format("corrupt gzip data: {}", code == Z_ERRNO ? std::strerror(errno) : msg));
+      const std::uintmax_t data_have =
+          have > static_cast<std::uintmax_t>(vox_offset) ? have - static_cast<std::uintmax_t>(vox_offset) : 0;
+      throw Failure(fmt::format("file is truncated: {} voxels need {} bytes of data but only {} decompress",
+                                dims_string(dims), data_bytes, data_have));
+    }
+    have += static_cast<std::uintmax_t>(r);
+  }
+}
+
+
+// ------------------------------------------------------------- MetaImage --
+
+namespace {
+
+std::string lower(std::string s) {
+  for (char& c : s) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  return s;
+}
+
+std::string strip(const std::string& s) {
+  std::size_t b = 0, e = s.size();
+  while (b < e && std::isspace(static_cast<unsigned char>(s[b]))) ++b;
+  while (e > b && std::isspace(static_cast<unsigned char>(s[e - 1]))) --e;
+  return s.substr(b, e - b);
+}
+
+// Bytes per value of a MetaIO element type, 0 when unknown.
+std::uintmax_t met_size(std::string type) {
+  type = lower(type);
+  if (type.size() > 6 && type.ends_with("_array")) type.resize(type.size() - 6);
+  if (type == "met_char" || type == "met_uchar" || type == "met_ascii_char") return 1;
+  if (type == "met_short" || type == "met_ushort") return 2;
+  if (type == "met_int" || type == "met_uint" || type == "met_long" || type == "met_ulong" || type == "met_float")
+    return 4;
+  if (type == "met_long_long" || type == "met_ulong_long" || type == "met_double") return 8;
+  return 0;
+}
+
+std::uintmax_t size_or_zero(const std::string& path) {
+  std::error_code ec;
+  const auto n = std::filesystem::file_size(path, ec);
+  return ec ? 0 : n;
+}
+
+}  // namespace
+
+void metaimage_precheck(const std::string& path, std::int64_t max_voxels) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) return;
+  std::string header(64 * 1024, '\0');
+  in.read(header.data(), static_cast<std::streamsize>(header.size()));
+  header.resize(static_cast<std::size_t>(in.gcount()));
+
+  std::vector<std::uintmax_t> dims;
+  std::uintmax_t channels = 1, value_size = 0;
+  bool compressed = false, binary = true;
+  std::optional<std::uintmax_t> compressed_size;
+  std::intmax_t header_size = 0;
+  std::string data_file;
+  std::size_t pos = 0, data_at = 0;
+  while (pos < header.size()) {
+    const auto nl = header.find('\n', pos);
+    if (nl == std::string::npos) return;  // no complete ElementDataFile line: ITK's problem
+    const std::string line = header.substr(pos, nl - pos);
+    pos = nl + 1;
+    const auto eq = line.find('=');
+    if (eq == std::string::npos) continue;
+    const std::string key = lower(strip(line.substr(0, eq)));
+    const std::string val = strip(line.substr(eq + 1));
+    std::istringstream vs(val);
+    if (key == "dimsize") {
+      dims.clear();
+      for (std::uintmax_t d; vs >> d;) dims.push_back(d);
+    } else if (key == "elementnumberofchannels") {
+      vs >> channels;
+    } else if (key == "elementtype") {
+      value_size = met_size(val);
+    } else if (key == "binarydata") {
+      binary = lower(val) != "false";
+    } else if (key == "compresseddata") {
+      compressed = lower(val) == "true";
+    } else if (key == "compresseddatasize") {
+      std::uintmax_t n = 0;
+      if (vs >> n) compressed_size = n;
+    } else if (key == "headersize") {
+      vs >> header_size;
+    } else if (key == "elementdatafile") {
+      data_file = val;
+      data_at = pos;
+      break;
+    }
+  }
+  if (data_file.empty() || dims.empty() || value_size == 0 || channels == 0 || !binary) return;
+  std::vector<std::int64_t> sdims;
+  for (auto d : dims) {
+    if (d > static_cast<std::uintmax_t>(std::numeric_limits<std::int64_t>::max())) return;
+    sdims.push_back(static_cast<std::int64_t>(d));
+  }
+  const auto voxels = static_cast<std::uintmax_t>(checked_voxel_count(sdims, max_voxels));
+  if (voxels > std::numeric_limits<std::uintmax_t>::max() / (value_size * channels)) return;
+  const std::uintmax_t bytes = voxels * value_size * channels;
+  std::uintmax_t available = 0;
+  std::string where = "the file";
+  if (lower(data_file) == "local") {
+    const auto fsize = size_or_zero(path);
+    available = fsize > data_at ? fsize - data_at : 0;
+  } else {
+    if (lower(data_file) == "list" || data_file.find('%') != std::string::npos ||
+        data_file.find(' ') != std::string::npos || header_size < 0)
+      return;  // slices in several files, or data at the end: let ITK handle it
+    const std::filesystem::path raw = std::filesystem::path(path).parent_path() / data_file;
+    if (!std::filesystem::exists(raw))
+      throw Failure(fmt::format("data file '{}' named by the header does not exist", raw.string()));
+    const auto fsize = size_or_zero(raw.string());
+    available = fsize > static_cast<std::uintmax_t>(header_size) ? fsize - static_cast<std::uintmax_t>(header_size) : 0;
+    where = "'" + raw.string() + "'";
+  }
+  if (compressed) {
+    if (compressed_size && available < *compressed_size)
+      throw Failure(fmt::format("file is truncated: the header promises {} bytes of compressed data but {} has {}",
+                                *compressed_size, where, available));
+  } else if (available < bytes) {
+    throw Failure(fmt::format("file is truncated: {} voxels need {} bytes of data but {} has {}",
+                              dims_string(sdims), bytes, where, available));
+  }
+}
+
+// ------------------------------------------------------------------ TIFF --
+
+void tiff_precheck(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) return;
+  const std::uintmax_t fsize = size_or_zero(path);
+  unsigned char hdr[8];
+  if (!in.read(reinterpret_cast<char*>(hdr), 8)) return;
+  bool swap;
+  if (hdr[0] == 'I' && hdr[1] == 'I') swap = std::endian::native == std::endian::big;
+  else if (hdr[0] == 'M' && hdr[1] == 'M') swap = std::endian::native == std::endian::little;
+  else return;
+  if (get<std::uint16_t>(hdr + 2, swap) != 42) return;  // BigTIFF or not TIFF: ITK decides
+
+  auto read_at = [&](std::uintmax_t at, void* dst, std::size_t n) {
+    in.clear();
+    in.seekg(static_cast<std::streamoff>(at));
+    return static_cast<bool>(in.read(static_cast<char*>(dst), static_cast<std::streamsize>(n)));
+  };
+  // Values of a SHORT or LONG array tag (strip/tile offsets and byte counts).
+  auto tag_values = [&](const unsigned char* entry) {
+    const auto type = get<std::uint16_t>(entry + 2, swap);
+    const auto count = get<std::uint32_t>(entry + 4, swap);
+    const std::size_t size = type == 3 ? 2 : type == 4 ? 4 : 0;
+    std::vector<std::uintmax_t> out;
+    if (size == 0 || count == 0 || count > fsize / size + 1) return out;
+    std::vector<unsigned char> raw(count * size);
+    if (raw.size() <= 4) {
+      std::memcpy(raw.data(), entry + 8, raw.size());
+    } else if (!read_at(get<std::uint32_t>(entry + 8, swap), raw.data(), raw.size())) {
+      throw Failure("file is truncated: a TIFF strip table lies beyond the end of the file");
+    }
+    for (std::size_t i = 0; i < count; ++i)
+      out.push_back(size == 2 ? get<std::uint16_t>(raw.data() + 2 * i, swap)
+                              : get<std::uint32_t>(raw.data() + 4 * i, swap));
+    return out;
+  };
+
+  std::uintmax_t ifd = get<std::uint32_t>(hdr + 4, swap);
+  std::set<std::uintmax_t> seen;
+  for (int page = 1; ifd != 0; ++page) {
+    if (!seen.insert(ifd).second) throw Failure("corrupt TIFF: its page directories form a loop");
+    unsigned char cnt[2];
+    if (ifd + 2 > fsize || !read_at(ifd, cnt, 2))
+      throw Failure(fmt::format("file is truncated: TIFF page {} (directory at byte {}) lies beyond the end of "
+                                "the file ({} bytes)", page, ifd, fsize));
+    const auto n = get<std::uint16_t>(cnt, swap);
+    std::vector<unsigned char> entries(std::size_t(n) * 12 + 4);
+    if (!read_at(ifd + 2, entries.data(), entries.size()))
+      throw Failure(fmt::format("file is truncated: TIFF page {} directory is cut off", page));
+    std::vector<std::uintmax_t> offsets, counts;
+    for (std::size_t e = 0; e < n; ++e) {
+      const unsigned char* entry = entries.data() + 12 * e;
+      const auto tag = get<std::uint16_t>(entry, swap);
+      if (tag == 273 || tag == 324) offsets = tag_values(entry);
+      if (tag == 279 || tag == 325) counts = tag_values(entry);
+    }
+    for (std::size_t k = 0; k < std::min(offsets.size(), counts.size()); ++k)
+      if (offsets[k] + counts[k] > fsize)
+        throw Failure(fmt::format("file is truncated: TIFF page {} data (bytes {}..{}) lies beyond the end of the "
+                                  "file ({} bytes)", page, offsets[k], offsets[k] + counts[k], fsize));
+    ifd = get<std::uint32_t>(entries.data() + 12 * std::size_t(n), swap);
+  }
+}
+
+// ------------------------------------------------------------------- PNG --
+
+constexpr std::uintmax_t kDeflateMaxRatio = 1100;  // deflate's limit is ~1032:1
+
+void png_precheck(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) return;
+  const std::uintmax_t fsize = size_or_zero(path);
+  static const unsigned char kSignature[8] = {0x89, 'P', 'N', 'G', '\r', '\n', 0x1a, '\n'};
+  unsigned char sig[8];
+  if (!in.read(reinterpret_cast<char*>(sig), 8) || std::memcmp(sig, kSignature, 8) != 0) return;  // ITK decides
+
+  const bool big = std::endian::native == std::endian::big;
+  constexpr std::uint32_t kMax31 = 0x7fffffffu;
+  constexpr std::uint32_t kUserMax = 1000000;  // libpng's default width/height limit
+  std::uintmax_t pos = 8;
+  bool have_plte = false;
+  int colour_type = -1;
+  std::uint32_t width = 0, height = 0;
+  std::uintmax_t raw_bytes = 0;  // filtered rows, as compressed in IDAT
+  for (int index = 0;; ++index) {
+    unsigned char head[8];
+    if (pos + 8 > fsize || !in.read(reinterpret_cast<char*>(head), 8))
+      throw Failure("corrupt PNG: file ends before the image data (truncated?)");
+    const auto length = get<std::uint32_t>(head, !big);
+    std::string type(reinterpret_cast<const char*>(head + 4), 4);
+    for (char c : type)
+      if (!std::isalpha(static_cast<unsigned char>(c)))
+        throw Failure(fmt::format("corrupt PNG: invalid chunk type at byte {}", pos + 4));
+    if (length > kMax31) throw Failure(fmt::format("corrupt PNG: chunk {} has an invalid length", type));
+    if (pos + 12 + length > fsize)
+      throw Failure(fmt::format("corrupt PNG: chunk {} runs past the end of the file (truncated?)", type));
+    if (type == "IDAT") {
+      if (index == 0) throw Failure("corrupt PNG: does not start with a valid IHDR chunk");
+      if (colour_type == 3 && !have_plte) throw Failure("corrupt PNG: palette image without a palette");
+      // Deflate expands at most ~1032:1, so a header claiming far more pixels
+      // than the file could hold is refused before anything is allocated.
+      if (raw_bytes > (fsize - pos) * kDeflateMaxRatio + 1024)
+        throw Failure(fmt::format("file is truncated: a {} x {} PNG needs {} bytes of pixel data, more than its {} "
+                                  "bytes can hold", width, height, raw_bytes, fsize));
+      return;  // from here on ITK handles errors itself
+    }
+    std::vector<unsigned char> data(length + 4);
+    if (!in.read(reinterpret_cast<char*>(data.data()), static_cast<std::streamsize>(data.size())))
+      throw Failure("corrupt PNG: cannot read chunk " + type);
+    auto crc = crc32(0L, Z_NULL, 0);
+    crc = crc32(crc, head + 4, 4);
+    crc = crc32(crc, data.data(), length);
+    if (crc != get<std::uint32_t>(data.data() + length, !big))
+      throw Failure(fmt::format("corrupt PNG: CRC error in chunk {}", type));
+    const bool critical = std::isupper(static_cast<unsigned char>(type[0]));
+    if (index == 0) {
+      if (type != "IHDR" || length != 13) throw Failure("corrupt PNG: does not start with a valid IHDR chunk");
+      const auto w = get<std::uint32_t>(data.data(), !big);
+      const auto h = get<std::uint32_t>(data.data() + 4, !big);
+      const int depth = data[8];
+      colour_type = data[9];
+      width = w;
+      height = h;
+      const int channels = colour_type == 2 ? 3 : colour_type == 4 ? 2 : colour_type == 6 ? 4 : 1;
+      raw_bytes = std::uintmax_t(h) * (1 + (std::uintmax_t(w) * channels * depth + 7) / 8);
+      if (w == 0 || h == 0) throw Failure("image has size 0 in its PNG header");
+      if (w > kUserMax || h > kUserMax)
+        throw Failure(fmt::format("PNG of {} x {} pixels is larger than libpng accepts (1000000)", w, h));
+      const bool ok_depth = (colour_type == 0 && (depth == 1 || depth == 2 || depth == 4 || depth == 8 || depth == 16)) ||
+                            (colour_type == 3 && (depth == 1 || depth == 2 || depth == 4 || depth == 8)) ||
+                            ((colour_type == 2 || colour_type == 4 || colour_type == 6) && (depth == 8 || depth == 16));
+      if (!ok_depth || data[10] != 0 || data[11] != 0 || data[12] > 1)
+        throw Failure("corrupt PNG: invalid IHDR (bit depth, colour type, compression, filter or interlace)");
+    } else if (type == "IHDR") {
+      throw Failure("corrupt PNG: duplicate IHDR chunk");
+    } else if (type == "PLTE") {
+      if (have_plte) throw Failure("corrupt PNG: duplicate PLTE chunk");
+      if (colour_type == 3 && (length == 0 || length % 3 != 0 || length > 768))
+        throw Failure("corrupt PNG: invalid palette");
+      have_plte = true;
+    } else if (type == "IEND") {
+      throw Failure("corrupt PNG: no image data");
+    } else if (critical) {
+      throw Failure(fmt::format("corrupt PNG: unknown critical chunk {}", type));
+    }
+    pos += 12 + length;
+  }
+}
+
+// ------------------------------------------------------------------ NRRD --
+
+void nrrd_precheck(const std::string& path, std::int64_t max_voxels) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) return;
+  std::string header(64 * 1024, '\0');
+  in.read(header.data(), static_cast<std::streamsize>(header.size()));
+  header.resize(static_cast<std::size_t>(in.gcount()));
+  if (header.rfind("NRRD000", 0) != 0) return;
+
+  std::vector<std::int64_t> dims;
+  std::uintmax_t value_size = 0;
+  std::string encoding;
+  bool detached = false, skips = false;
+  std::size_t pos = header.find('\n');
+  std::size_t data_at = 0;
+  while (pos != std::string::npos && pos + 1 < header.size()) {
+    const auto nl = header.find('\n', pos + 1);
+    if (nl == std::string::npos) return;
+    std::string line = header.substr(pos + 1, nl - pos - 1);
+    pos = nl;
+    if (!line.empty() && line.back() == '\r') line.pop_back();
+    if (line.empty()) {
+      data_at = nl + 1;
+      break;
+    }
+    if (line[0] == '#') continue;
+    const auto colon = line.find(':');
+    if (colon == std::string::npos) continue;
+    const std::string key = lower(strip(line.substr(0, colon)));
+    std::string val = strip(line.substr(colon + 1));
+    if (!val.empty() && val[0] == '=') continue;  // "key:=value" pairs
+    std::istringstream vs(val);
+    if (key == "sizes") {
+      for (std::int64_t d; vs >> d;) dims.push_back(d);
+    } else if (key == "type") {
+      const std::string t = lower(val);
+      if (t == "uchar" || t == "unsigned char" || t == "uint8" || t == "uint8_t" || t == "signed char" ||
+          t == "int8" || t == "int8_t")
+        value_size = 1;
+      else if (t.find("short") != std::string::npos || t.find("int16") != std::string::npos)
+        value_size = 2;
+      else if (t == "float" || t == "int" || t == "signed int" || t == "unsigned int" || t == "uint" ||
+               t.find("int32") != std::string::npos)
+        value_size = 4;
+      else if (t == "double" || t.find("long") != std::string::npos || t.find("int64") != std::string::npos)
+        value_size = 8;
+    } else if (key == "encoding") {
+      encoding = lower(val);
+    } else if (key == "data file" || key == "datafile") {
+      detached = true;
+    } else if (key == "line skip" || key == "lineskip" || key == "byte skip" || key == "byteskip") {
+      skips = true;
+    }
+  }
+  if (data_at == 0 || dims.empty() || detached || skips || value_size == 0) return;
+  const auto voxels = static_cast<std::uintmax_t>(checked_voxel_count(dims, max_voxels));
+  if (voxels > std::numeric_limits<std::uintmax_t>::max() / value_size) return;
+  const std::uintmax_t bytes = voxels * value_size;
+  const std::uintmax_t fsize = size_or_zero(path);
+  const std::uintmax_t have = fsize > data_at ? fsize - data_at : 0;
+  if (encoding == "raw" && have < bytes)
+    throw Failure(fmt::format("file is truncated: {} voxels need {} bytes of data but the file has {}",
+                              dims_string(dims), bytes, have));
+  if ((encoding == "gzip" || encoding == "gz") && bytes > have * kDeflateMaxRatio + 1024)
+    throw Failure(fmt::format("file is truncated: {} voxels need {} bytes of data, more than its {} compressed "
+                              "bytes can hold", dims_string(dims), bytes, have));
+}
+
+}  // namespace hord::io
