@@ -38,6 +38,7 @@ struct Frame {
 
 template <int D>
 struct LabelImage {
+  static constexpr int dimension = D;
   IVec<D> dims{};  // voxels per axis; axis 0 varies fastest in `labels`
   Frame<D> frame = Frame<D>::identity();
   std::vector<Label> labels;

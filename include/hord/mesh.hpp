@@ -13,6 +13,7 @@ namespace hord {
 
 template <int D>
 struct Mesh {
+  static constexpr int dimension = D;
   std::vector<Vec<D>> points;                        // world coordinates
   std::vector<std::array<std::int32_t, D + 1>> cells;  // 0-based point indices
   std::vector<std::int32_t> labels;                  // material per cell

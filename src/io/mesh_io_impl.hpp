@@ -34,6 +34,11 @@ RawMesh read_medit(std::string_view file, const MeshReadOptions& options);
 // Writers, called by write_atomically with the temporary path.
 template <int D>
 void write_vtu(const Mesh<D>& mesh, const std::string& path);
+// Axis-aligned boxes (octree leaves) as VTK_VOXEL (3D) / VTK_PIXEL (2D) cells.
+template <int D>
+void write_vtu_boxes(const std::vector<Vec<D>>& points, const std::vector<std::array<std::int32_t, 1 << D>>& cells,
+                     const std::vector<std::pair<std::string, std::vector<std::int32_t>>>& arrays,
+                     const std::string& path);
 template <int D>
 void write_vtu(const InterfaceMesh<D>& surface, const std::string& path);
 template <int D>

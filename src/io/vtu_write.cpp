@@ -123,6 +123,20 @@ void write_vtu(const InterfaceMesh<D>& s, const std::string& path) {
                        {{"label_a", &a}, {"label_b", &b}});
 }
 
+template <int D>
+void write_vtu_boxes(const std::vector<Vec<D>>& points, const std::vector<std::array<std::int32_t, 1 << D>>& cells,
+                     const std::vector<std::pair<std::string, std::vector<std::int32_t>>>& arrays,
+                     const std::string& path) {
+  std::vector<CellArray> a;
+  for (const auto& [name, values] : arrays) a.push_back({name.c_str(), &values});
+  // VTK_VOXEL (11) / VTK_PIXEL (8): corners in binary order x fastest.
+  write_vtu_file<D, (1u << D)>(path, points, nullptr, cells, nullptr, D == 3 ? 11 : 8, a);
+}
+
+template void write_vtu_boxes<2>(const std::vector<Vec<2>>&, const std::vector<std::array<std::int32_t, 4>>&,
+                                 const std::vector<std::pair<std::string, std::vector<std::int32_t>>>&, const std::string&);
+template void write_vtu_boxes<3>(const std::vector<Vec<3>>&, const std::vector<std::array<std::int32_t, 8>>&,
+                                 const std::vector<std::pair<std::string, std::vector<std::int32_t>>>&, const std::string&);
 template void write_vtu<2>(const Mesh<2>&, const std::string&);
 template void write_vtu<3>(const Mesh<3>&, const std::string&);
 template void write_vtu<2>(const InterfaceMesh<2>&, const std::string&);

@@ -1,0 +1,99 @@
+// `hord check IMAGE MESH`: validity, quality, fidelity and topology of a mesh.
+#include <fmt/format.h>
+
+#include <iostream>
+
+#include "cli.hpp"
+#include "hord/check.hpp"
+#include "hord/image_io.hpp"
+#include "hord/mesh_io.hpp"
+#include "hord/progress.hpp"
+#include "io_helpers.hpp"
+
+namespace hord::cli {
+namespace {
+struct Args {
+  std::string image, mesh, json, plot, label_array;
+  std::optional<double> angle, hausdorff, h_im, h_mi;
+  double tolerance = 0.01;
+  bool mm = false, native = false, quiet = false, no_topology = false, no_fidelity = false;
+  int background = 0;
+};
+
+template <int D>
+int run(const LabelImage<D>& image, const Mesh<D>& mesh, const Args& a) {
+  CheckOptions o;
+  o.angle = a.angle;
+  o.h_im = a.hausdorff ? a.hausdorff : a.h_im;
+  o.h_mi = a.hausdorff ? a.hausdorff : a.h_mi;
+  o.mm = a.mm;
+  o.background = a.background;
+  o.tolerance = a.tolerance;
+  o.native = a.native;
+  o.topology = !a.no_topology;
+  o.fidelity = !a.no_fidelity;
+  Progress progress(!a.quiet);
+  o.progress = [&](const std::string& s, double f) { progress.update(s, f); };
+  auto rep = catch_failure(a.mesh, [&] { return check_mesh(image, mesh, o); });
+  progress.finish();
+  if (!rep) return fail(rep.error());
+  std::cout << to_text(*rep);
+  if (!a.json.empty()) {
+    auto w = write_json(a.json, to_json(*rep));
+    if (!w) return fail(w.error());
+  }
+  if (!a.plot.empty()) {
+    auto w = write_text(a.plot, histogram_svg(rep->quality));
+    if (!w) return fail(w.error());
+  }
+  return rep->passed() ? kExitOk : kExitCheckFailed;
+}
+
+Register reg([](CLI::App& app, Context& ctx) {
+  auto a = std::make_shared<Args>();
+  auto* c = app.add_subcommand("check", "Measure a mesh against its label image: validity, quality, fidelity, topology");
+  c->add_option("IMAGE", a->image, "label image")->required();
+  c->add_option("MESH", a->mesh, "mesh (.vtu .msh .mesh)")->required();
+  c->add_option("--angle", a->angle, "required minimum dihedral (3D) / planar (2D) angle, degrees");
+  auto* h = c->add_option("--hausdorff", a->hausdorff, "required bound on both h(I,M) and h(M,I)");
+  c->add_option("--h-im", a->h_im, "required bound on h(I,M)")->excludes(h);
+  c->add_option("--h-mi", a->h_mi, "required bound on h(M,I)")->excludes(h);
+  c->add_flag("--mm", a->mm, "bounds in world units (default: voxels of the smallest spacing)");
+  c->add_option("--tolerance", a->tolerance, "Hausdorff bracket width, voxels")->check(CLI::Range(1e-6, 1.0));
+  c->add_flag("--native", a->native, "measure against the native (anisotropic) voxels instead of the isotropic grid");
+  c->add_option("--background", a->background, "background label");
+  c->add_option("--label-array", a->label_array, "cell array holding the material labels");
+  c->add_option("--json", a->json, "write the full report as JSON");
+  c->add_option("--plot", a->plot, "write the angle histogram as SVG");
+  c->add_flag("--no-topology", a->no_topology, "skip topological invariants");
+  c->add_flag("--no-fidelity", a->no_fidelity, "skip Hausdorff distances");
+  c->add_flag("-q,--quiet", a->quiet, "no progress output");
+  c->footer("Exit status: 0 if every requested bound and invariant holds (or none was requested), 1 if one fails, 2 on bad input.");
+  c->callback([a, &ctx] {
+    auto im = read_label_image(a->image);
+    if (!im) {
+      ctx.result = fail(im.error());
+      return;
+    }
+    MeshReadOptions ro;
+    ro.label_array = a->label_array;
+    auto me = read_mesh(a->mesh, ro);
+    if (!me) {
+      ctx.result = fail(me.error());
+      return;
+    }
+    ctx.result = std::visit(
+        [&](const auto& image, const auto& mesh) -> int {
+          constexpr int DI = std::decay_t<decltype(image)>::dimension;
+          constexpr int DM = std::decay_t<decltype(mesh)>::dimension;
+          if constexpr (DI != DM) {
+            return fail(fmt::format("{}: a {}D mesh cannot be checked against the {}D image {}", a->mesh, DM, DI, a->image));
+          } else {
+            return run(image, mesh, *a);
+          }
+        },
+        im.value(), me.value());
+  });
+});
+}  // namespace
+}  // namespace hord::cli

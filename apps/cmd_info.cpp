@@ -1,0 +1,95 @@
+// `hord info IMAGE`: geometry, labels with voxel counts, per-label topology.
+#include <fmt/format.h>
+#include <fmt/ranges.h>
+
+#include <iostream>
+
+#include "cli.hpp"
+#include "hord/image_io.hpp"
+#include "hord/iso_grid.hpp"
+#include "hord/topology.hpp"
+#include "io_helpers.hpp"
+
+namespace hord::cli {
+namespace {
+struct Args {
+  std::string input, json;
+  int background = 0;
+  bool no_topology = false;
+};
+
+template <int D>
+int info(const LabelImage<D>& im, const Args& a) {
+  nlohmann::json j;
+  const auto& f = im.frame;
+  std::vector<std::int64_t> dims(im.dims.begin(), im.dims.end());
+  std::vector<double> sp(f.spacing.begin(), f.spacing.end()), org(f.origin.begin(), f.origin.end()),
+      dir(f.direction.begin(), f.direction.end());
+  std::cout << fmt::format("image: {}\n", a.input);
+  std::cout << fmt::format("dimension: {}D, {} voxels\n", D, fmt::join(dims, " x "));
+  std::cout << fmt::format("spacing: {}\norigin: {}\ndirection: {}\n", fmt::join(sp, " "), fmt::join(org, " "),
+                           fmt::join(dir, " "));
+  const auto iso = make_iso_grid(im);
+  std::vector<std::int64_t> idims(iso.dims.begin(), iso.dims.end());
+  if (!iso.identity)
+    std::cout << fmt::format("isotropic grid for meshing: {} cells of {:g} (nearest neighbour)\n", fmt::join(idims, " x "),
+                             iso.cell);
+  j["file"] = a.input;
+  j["dimension"] = D;
+  j["dims"] = dims;
+  j["spacing"] = sp;
+  j["origin"] = org;
+  j["direction"] = dir;
+  j["iso_dims"] = idims;
+  const auto counts = count_labels(im);
+  std::cout << fmt::format("labels: {} (background {})\n", counts.size(), a.background);
+  nlohmann::json labels = nlohmann::json::array();
+  TopologyInvariants topo;
+  if (!a.no_topology) topo = image_topology(iso, static_cast<Label>(a.background));
+  std::cout << fmt::format("{:>6} {:>10}  {}\n", "label", "voxels", a.no_topology ? "" : "components (χ each) | boundary components (χ each)");
+  for (const auto& c : counts) {
+    nlohmann::json l{{"label", c.label}, {"voxels", c.voxels}};
+    std::string t;
+    for (const auto& m : topo.materials)
+      if (m.label == c.label) {
+        t = fmt::format("{} ({}) | {} ({})", m.region.components(), fmt::join(m.region.euler, " "), m.boundary.components(),
+                        fmt::join(m.boundary.euler, " "));
+        l["region_euler"] = m.region.euler;
+        l["boundary_euler"] = m.boundary.euler;
+      }
+    std::cout << fmt::format("{:>6} {:>10}  {}\n", c.label, c.voxels, t);
+    labels.push_back(l);
+  }
+  j["labels"] = labels;
+  if (!a.no_topology) {
+    std::cout << fmt::format("interfaces: {} touching label pairs\n", topo.interfaces.size());
+    nlohmann::json ifs = nlohmann::json::array();
+    for (const auto& i : topo.interfaces)
+      ifs.push_back({{"a", i.a}, {"b", i.b}, {"faces", i.facets}, {"euler", i.complex.euler}});
+    j["interfaces"] = ifs;
+  }
+  if (!a.json.empty()) {
+    auto w = write_json(a.json, j);
+    if (!w) return fail(w.error());
+  }
+  return kExitOk;
+}
+
+Register reg([](CLI::App& app, Context& ctx) {
+  auto a = std::make_shared<Args>();
+  auto* c = app.add_subcommand("info", "Describe a label image: geometry, labels, topology");
+  c->add_option("IMAGE", a->input, "label image")->required();
+  c->add_option("--json", a->json, "also write the description as JSON");
+  c->add_option("--background", a->background, "background label");
+  c->add_flag("--no-topology", a->no_topology, "skip the topological invariants");
+  c->callback([a, &ctx] {
+    auto im = read_label_image(a->input);
+    if (!im) {
+      ctx.result = fail(im.error());
+      return;
+    }
+    ctx.result = std::visit([&](const auto& image) { return info(image, *a); }, im.value());
+  });
+});
+}  // namespace
+}  // namespace hord::cli

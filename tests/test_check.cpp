@@ -1,0 +1,326 @@
+// `hord check` on reference voxel meshes (everything exact) and on seeded defects.
+#include <gtest/gtest.h>
+#include <tbb/global_control.h>
+
+#include <cmath>
+#include <numbers>
+
+#include "hord/check.hpp"
+#include "hord/phantom.hpp"
+#include "support/mesh_edit.hpp"
+#include "support/voxel_mesher.hpp"
+
+using namespace hord;
+
+namespace {
+
+CheckOptions strict(double h = 0.0, double angle = 19.47) {
+  CheckOptions o;
+  o.angle = angle;
+  o.h_im = h;
+  o.h_mi = h;
+  return o;
+}
+
+template <int D>
+LabelImage<D> phantom(const std::string& name, int size) {
+  auto im = make_phantom(name, size);
+  EXPECT_TRUE(im.ok()) << im.error();
+  return std::get<LabelImage<D>>(im.value());
+}
+
+std::string failures(const CheckReport& r) {
+  std::string s;
+  for (const auto& f : r.failures) s += f + "\n";
+  return s;
+}
+
+template <int D>
+void expect_exact(const LabelImage<D>& image, const Mesh<D>& mesh, const CheckOptions& opt = strict(), bool kuhn_angles = true) {
+  const auto r = check_mesh(image, mesh, opt);
+  EXPECT_TRUE(r.passed()) << failures(r);
+  EXPECT_TRUE(r.validity.valid());
+  EXPECT_TRUE(r.validity.lattice);
+  EXPECT_EQ(r.validity.boundary_facets > 0, true);
+  EXPECT_TRUE(r.topology_mismatches.empty());
+  for (const auto& m : r.fidelity.materials) {
+    EXPECT_EQ(m.mesh_to_image.hi, 0.0) << "material " << m.label;
+    EXPECT_EQ(m.image_to_mesh.hi, 0.0) << "material " << m.label;
+  }
+  for (const auto& v : r.validity.volumes) EXPECT_NEAR(v.mesh, v.image, 1e-9 * v.image) << "material " << v.label;
+  // Kuhn simplices: dihedral angles 45°, 60°, 90°; right isosceles triangles: 45°, 90°.
+  if (!kuhn_angles) return;
+  EXPECT_NEAR(r.quality.min_angle, 45.0, 1e-9);
+  EXPECT_NEAR(r.quality.max_angle, 90.0, 1e-9);
+}
+
+}  // namespace
+
+TEST(CheckVoxelMesh, EveryPhantomIsExact) {
+  for (const auto& p : phantom_catalogue()) {
+    SCOPED_TRACE(p.name);
+    auto im = make_phantom(p.name, p.dim == 3 ? 24 : 40);
+    ASSERT_TRUE(im.ok());
+    if (p.dim == 3) {
+      const auto& image = std::get<Image3>(im.value());
+      expect_exact(image, test::voxel_mesh(image));
+    } else {
+      const auto& image = std::get<Image2>(im.value());
+      expect_exact(image, test::voxel_mesh(image));
+    }
+  }
+}
+
+TEST(CheckVoxelMesh, TopologyInvariantsOfKnownShapes) {
+  // A solid torus: one component, χ 0; boundary a torus surface (χ 0).
+  const auto torus = phantom<3>("torus", 32);
+  const auto r = check_mesh(torus, test::voxel_mesh(torus), strict());
+  ASSERT_EQ(r.image_topology.materials.size(), 1u);
+  EXPECT_EQ(r.image_topology.materials[0].region.euler, std::vector<std::int64_t>{0});
+  EXPECT_EQ(r.image_topology.materials[0].boundary.euler, std::vector<std::int64_t>{0});
+  // A ball with a cavity holding a ball: material 1 is a shell (χ 2) with two
+  // boundary spheres, material 2 a ball.
+  const auto cav = phantom<3>("cavity", 32);
+  const auto rc = check_mesh(cav, test::voxel_mesh(cav), strict());
+  ASSERT_EQ(rc.image_topology.materials.size(), 2u);
+  EXPECT_EQ(rc.image_topology.materials[0].region.euler, std::vector<std::int64_t>{2});
+  EXPECT_EQ(rc.image_topology.materials[0].boundary.euler, (std::vector<std::int64_t>{2, 2}));
+  EXPECT_EQ(rc.image_topology.materials[1].region.euler, std::vector<std::int64_t>{1});
+  // 2D disk with a hole: χ 0, boundary two circles (χ 0 each).
+  const auto disk = phantom<2>("disk_hole", 48);
+  const auto rd = check_mesh(disk, test::voxel_mesh(disk), strict());
+  EXPECT_EQ(rd.image_topology.materials[0].region.euler, std::vector<std::int64_t>{0});
+  EXPECT_EQ(rd.image_topology.materials[0].boundary.euler, (std::vector<std::int64_t>{0, 0}));
+  EXPECT_TRUE(rd.passed()) << failures(rd);
+}
+
+TEST(CheckVoxelMesh, PinchesAreReproducedNotSmoothed) {
+  // Cubes of one label touching along an edge form one component whose
+  // boundary is one pinched complex: the invariants see the pinch.
+  Image3 im;
+  im.dims = {6, 6, 4};
+  im.labels.assign(6 * 6 * 4, 0);
+  auto set = [&](int x, int y, int z, Label l) { im.labels[static_cast<std::size_t>(x + 6 * (y + 6 * z))] = l; };
+  set(1, 1, 1, 1);
+  set(2, 2, 1, 1);  // edge contact
+  set(4, 4, 2, 1);
+  set(3, 3, 1, 1);  // corner contact with (4,4,2)? (3,3,1)-(4,4,2) share a corner
+  const auto r = check_mesh(im, test::voxel_mesh(im), strict());
+  EXPECT_TRUE(r.passed()) << failures(r);
+  ASSERT_EQ(r.image_topology.materials.size(), 1u);
+  EXPECT_EQ(r.image_topology.materials[0].region.components(), 1);
+  // Four cubes chained by three pinches: χ = 4 - 3 (edges: χ 1 each... ) — just
+  // the mesh must agree with the image, which the pass above asserts.
+}
+
+TEST(CheckDefects, RemovedTetrahedronIsCaught) {
+  const auto im = phantom<3>("nested", 24);
+  auto mesh = test::voxel_mesh(im);
+  const std::size_t c = test::cell_near<3>(mesh, {12.0, 12.0, 12.0}, 3);
+  mesh.cells.erase(mesh.cells.begin() + static_cast<std::ptrdiff_t>(c));
+  mesh.labels.erase(mesh.labels.begin() + static_cast<std::ptrdiff_t>(c));
+  const auto r = check_mesh(im, mesh, strict());
+  EXPECT_FALSE(r.passed());
+  EXPECT_FALSE(r.topology_mismatches.empty());  // material 3 gains a cavity
+  for (const auto& m : r.fidelity.materials) {
+    if (m.label == 3) {
+      EXPECT_GT(m.mesh_to_image.lo, 0.4);
+    }
+  }
+  for (const auto& v : r.validity.volumes) {
+    if (v.label == 3) {
+      EXPECT_LT(v.mesh, v.image);
+    }
+  }
+}
+
+TEST(CheckDefects, SwappedLabelIsCaught) {
+  const auto im = phantom<3>("nested", 24);
+  auto mesh = test::voxel_mesh(im);
+  const std::size_t c = test::cell_near<3>(mesh, {12.0, 12.0, 12.0}, 3);
+  mesh.labels[c] = 1;
+  const auto r = check_mesh(im, mesh, strict());
+  EXPECT_FALSE(r.passed());
+  EXPECT_FALSE(r.topology_mismatches.empty());
+  bool fidelity_failed = false;
+  for (const auto& f : r.failures) fidelity_failed |= f.rfind("fidelity", 0) == 0;
+  EXPECT_TRUE(fidelity_failed);
+}
+
+TEST(CheckDefects, ShiftedMeshHasHausdorffTwo) {
+  const auto im = phantom<3>("ball", 24);
+  auto mesh = test::voxel_mesh(im);
+  for (auto& p : mesh.points) p[0] += 2.0;
+  CheckOptions o = strict(1.0);
+  const auto r = check_mesh(im, mesh, o);
+  ASSERT_EQ(r.fidelity.materials.size(), 1u);
+  const auto& m = r.fidelity.materials[0];
+  EXPECT_NEAR(m.mesh_to_image.lo, 2.0, 1e-9);
+  EXPECT_LE(m.mesh_to_image.hi, 2.0 + o.tolerance);
+  EXPECT_NEAR(m.image_to_mesh.lo, 2.0, 1e-9);
+  EXPECT_LE(m.image_to_mesh.hi, 2.0 + o.tolerance);
+  EXPECT_FALSE(r.passed());
+  EXPECT_TRUE(r.topology_mismatches.empty());  // a shift does not change topology
+  // With a bound of 2 it passes (within the stated tolerance).
+  const auto r2 = check_mesh(im, mesh, strict(2.0));
+  EXPECT_TRUE(r2.passed()) << failures(r2);
+}
+
+TEST(CheckDefects, FilledTorusHasWrongTopology) {
+  const auto torus = phantom<3>("torus", 32);
+  // Fill the hole: every voxel within the torus's outer radius and height.
+  const auto filled = test::painted(torus, 1, [&](const IVec<3>& i) {
+    const double x = (static_cast<double>(i[0]) + 0.5) / 32 - 0.5, y = (static_cast<double>(i[1]) + 0.5) / 32 - 0.5,
+                 z = (static_cast<double>(i[2]) + 0.5) / 32 - 0.5;
+    return std::hypot(x, y) <= 0.28 && std::abs(z) <= 0.11;
+  });
+  const auto r = check_mesh(torus, test::voxel_mesh(filled), strict(4.0, 10.0));
+  EXPECT_FALSE(r.passed());
+  ASSERT_FALSE(r.topology_mismatches.empty());
+  EXPECT_NE(r.topology_mismatches[0].find("material 1"), std::string::npos);
+}
+
+TEST(CheckDefects, InvertedCellIsCaught) {
+  const auto im = phantom<3>("ball", 16);
+  auto mesh = test::voxel_mesh(im);
+  std::swap(mesh.cells[100][0], mesh.cells[100][1]);
+  const auto r = check_mesh(im, mesh, strict());
+  EXPECT_EQ(r.validity.inverted, 1);
+  EXPECT_FALSE(r.passed());
+}
+
+TEST(CheckDefects, OverlappingCellsAreCaught) {
+  const auto im = phantom<3>("ball", 16);
+  auto mesh = test::voxel_mesh(im);
+  // A new tetrahedron with its own vertices, overlapping cells inside the ball.
+  const std::size_t c = test::cell_near<3>(mesh, {8.0, 8.0, 8.0});
+  const auto base = static_cast<std::int32_t>(mesh.points.size());
+  for (auto v : mesh.cells[c]) {
+    auto p = mesh.points[static_cast<std::size_t>(v)];
+    p[0] += 0.3, p[1] += 0.2, p[2] += 0.1;
+    mesh.points.push_back(p);
+  }
+  mesh.cells.push_back({base, base + 1, base + 2, base + 3});
+  mesh.labels.push_back(1);
+  const auto r = check_mesh(im, mesh, strict());
+  EXPECT_GT(r.validity.cracks, 0);
+  EXPECT_FALSE(r.validity.valid());
+  EXPECT_FALSE(r.passed());
+}
+
+TEST(CheckDefects, DuplicateAndNonConformingCellsAreCaught) {
+  const auto im = phantom<3>("ball", 16);
+  {
+    auto mesh = test::voxel_mesh(im);
+    mesh.cells.push_back(mesh.cells[50]);
+    mesh.labels.push_back(mesh.labels[50]);
+    const auto r = check_mesh(im, mesh, strict());
+    EXPECT_EQ(r.validity.duplicate_cells, 1);
+    EXPECT_GT(r.validity.nonmanifold_facets, 0);
+    EXPECT_FALSE(r.passed());
+  }
+  {
+    // Re-split one voxel with the opposite diagonal (5-tet or other 6-tet
+    // split): its faces no longer match the neighbours' -> cracks.
+    auto mesh = test::voxel_mesh(im);
+    const std::size_t c = test::cell_near<3>(mesh, {8.0, 8.0, 8.0});
+    const std::size_t first = c - c % 6;  // the 6 Kuhn tetrahedra of one voxel are consecutive
+    Vec<3> lo = mesh.points[static_cast<std::size_t>(mesh.cells[first][0])];
+    for (std::size_t k = first; k < first + 6; ++k)
+      for (auto v : mesh.cells[k])
+        for (int a = 0; a < 3; ++a) lo[a] = std::min(lo[a], mesh.points[static_cast<std::size_t>(v)][a]);
+    std::array<std::int32_t, 8> corner{};
+    for (std::size_t k = first; k < first + 6; ++k)
+      for (auto v : mesh.cells[k]) {
+        const auto& p = mesh.points[static_cast<std::size_t>(v)];
+        int bits = 0;
+        for (int a = 0; a < 3; ++a) bits |= (p[a] > lo[a] + 0.5 ? 1 : 0) << a;
+        corner[static_cast<std::size_t>(bits)] = v;
+      }
+    const std::int32_t label = mesh.labels[first];
+    mesh.cells.erase(mesh.cells.begin() + static_cast<std::ptrdiff_t>(first), mesh.cells.begin() + static_cast<std::ptrdiff_t>(first + 6));
+    mesh.labels.erase(mesh.labels.begin() + static_cast<std::ptrdiff_t>(first), mesh.labels.begin() + static_cast<std::ptrdiff_t>(first + 6));
+    // The 5-tetrahedra split: a central tet (1,2,4,7) and four corners.
+    const int tets[5][4] = {{1, 2, 4, 7}, {0, 1, 2, 4}, {3, 1, 2, 7}, {5, 1, 4, 7}, {6, 2, 4, 7}};
+    for (const auto& t : tets) {
+      std::array<std::int32_t, 4> cell{corner[t[0]], corner[t[1]], corner[t[2]], corner[t[3]]};
+      const auto& P = mesh.points;
+      auto d = [&](int i) { return P[static_cast<std::size_t>(cell[i])]; };
+      const auto a = d(0), b = d(1), cc = d(2), e = d(3);
+      const double det = (b[0] - a[0]) * ((cc[1] - a[1]) * (e[2] - a[2]) - (cc[2] - a[2]) * (e[1] - a[1])) -
+                         (b[1] - a[1]) * ((cc[0] - a[0]) * (e[2] - a[2]) - (cc[2] - a[2]) * (e[0] - a[0])) +
+                         (b[2] - a[2]) * ((cc[0] - a[0]) * (e[1] - a[1]) - (cc[1] - a[1]) * (e[0] - a[0]));
+      if (det < 0) std::swap(cell[0], cell[1]);
+      mesh.cells.push_back(cell);
+      mesh.labels.push_back(label);
+    }
+    const auto r = check_mesh(im, mesh, strict());
+    EXPECT_GT(r.validity.cracks, 0);
+    EXPECT_FALSE(r.passed());
+  }
+}
+
+TEST(CheckFrames, AnisotropicAndRotatedImages) {
+  auto im = phantom<3>("nested", 20);
+  im.frame.spacing = {0.5, 0.5, 1.0};  // integer ratio: the isotropic grid repeats slices
+  im.frame.origin = {10.0, -3.0, 7.5};
+  const double t = 0.3;
+  im.frame.direction = {std::cos(t), -std::sin(t), 0, std::sin(t), std::cos(t), 0, 0, 0, 1};
+  const auto mesh = test::voxel_mesh(im);
+  expect_exact(im, mesh, strict(0.0, 10.0), false);  // isotropic grid, ratio 2: same boundary
+  CheckOptions native = strict();
+  native.native = true;
+  const auto rn = check_mesh(im, mesh, native);
+  EXPECT_TRUE(rn.passed()) << failures(rn);
+  // Non-integer ratio: exact natively; on the isotropic grid within one cell.
+  im.frame.spacing = {0.5, 0.5, 0.8};
+  const auto mesh2 = test::voxel_mesh(im);
+  const auto r2n = check_mesh(im, mesh2, native);
+  EXPECT_TRUE(r2n.passed()) << failures(r2n);
+  const auto r2 = check_mesh(im, mesh2, strict(1.0, 10.0));
+  EXPECT_TRUE(r2.topology_mismatches.empty());
+  EXPECT_LE(r2.fidelity.worst_mesh_to_image.hi, 1.0);
+  // A mirrored frame (det -1): world orientation is still positive.
+  im.frame.direction = {1, 0, 0, 0, 1, 0, 0, 0, -1};
+  const auto r3 = check_mesh(im, test::voxel_mesh(im), native);
+  EXPECT_EQ(r3.validity.inverted, 0);
+  EXPECT_TRUE(r3.passed()) << failures(r3);
+}
+
+TEST(CheckDeterminism, SameReportForOneAndTwoThreads) {
+  const auto im = phantom<3>("voronoi", 20);
+  auto mesh = test::voxel_mesh(im);
+  for (auto& p : mesh.points) p[1] += 0.37 * std::sin(p[0]);  // off-lattice geometry
+  nlohmann::json a, b;
+  {
+    tbb::global_control one(tbb::global_control::max_allowed_parallelism, 1);
+    a = to_json(check_mesh(im, mesh, strict()));
+  }
+  {
+    tbb::global_control two(tbb::global_control::max_allowed_parallelism, 2);
+    b = to_json(check_mesh(im, mesh, strict()));
+  }
+  a.erase("seconds");
+  b.erase("seconds");
+  EXPECT_EQ(a["fidelity"], b["fidelity"]);
+  EXPECT_EQ(a["topology"], b["topology"]);
+  EXPECT_EQ(a["quality"], b["quality"]);
+  EXPECT_EQ(a["validity"]["inverted"], b["validity"]["inverted"]);
+}
+
+TEST(CheckFidelity, BracketIsTightOnSlantedMeshes) {
+  // A mesh perturbed off the lattice: the bracket [lo, hi] must be narrower
+  // than the tolerance, and lo must be a true distance (checked by sampling).
+  const auto im = phantom<3>("ball", 16);
+  auto mesh = test::voxel_mesh(im);
+  for (auto& p : mesh.points) p[2] += 0.25 * std::cos(1.3 * p[0]) * std::sin(0.7 * p[1]);
+  CheckOptions o = strict(1.0, 1.0);
+  o.tolerance = 0.005;
+  const auto r = check_mesh(im, mesh, o);
+  for (const auto& m : r.fidelity.materials) {
+    EXPECT_LE(m.mesh_to_image.hi - m.mesh_to_image.lo, o.tolerance + 1e-12);
+    EXPECT_LE(m.image_to_mesh.hi - m.image_to_mesh.lo, o.tolerance + 1e-12);
+    EXPECT_GT(m.mesh_to_image.lo, 0.05);
+    EXPECT_LT(m.mesh_to_image.hi, 0.3);
+  }
+}

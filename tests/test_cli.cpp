@@ -1,0 +1,93 @@
+// The command line: exit codes, one-line errors, no partial outputs.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <filesystem>
+#include <fstream>
+
+#include "hord/image_io.hpp"
+#include "hord/mesh_io.hpp"
+#include "hord/phantom.hpp"
+#include "support/paths.hpp"
+#include "support/run.hpp"
+#include "support/voxel_mesher.hpp"
+
+using namespace hord;
+using hord::test::kCli;
+using hord::test::run;
+using hord::test::tmp_path;
+
+namespace {
+bool one_line(const std::string& s) { return std::count(s.begin(), s.end(), '\n') == 1; }
+}  // namespace
+
+TEST(Cli, PhantomInfoCheck) {
+  const auto img = tmp_path("nested.nii.gz");
+  auto r = run(kCli, "phantom nested --size 20 -o " + img);
+  ASSERT_EQ(r.code, 0) << r.err;
+  r = run(kCli, "info " + img);
+  EXPECT_EQ(r.code, 0) << r.err;
+  EXPECT_NE(r.out.find("labels: 4"), std::string::npos) << r.out;
+
+  auto im = read_label_image_3d(img);
+  ASSERT_TRUE(im.ok()) << im.error();
+  auto mesh = test::voxel_mesh(*im);
+  const auto good = tmp_path("good.vtu");
+  ASSERT_TRUE(write_mesh(mesh, good).ok());
+  r = run(kCli, "check " + img + " " + good + " --hausdorff 0 --angle 19.47 -q --json " + tmp_path("r.json"));
+  EXPECT_EQ(r.code, 0) << r.out << r.err;
+  EXPECT_NE(r.out.find("PASS"), std::string::npos);
+  EXPECT_TRUE(std::filesystem::exists(tmp_path("r.json")));
+
+  for (auto& p : mesh.points) p[2] += 2.0;
+  const auto bad = tmp_path("shifted.msh");
+  ASSERT_TRUE(write_mesh(mesh, bad).ok());
+  r = run(kCli, "check " + img + " " + bad + " --hausdorff 1 -q");
+  EXPECT_EQ(r.code, 1) << r.out << r.err;
+  EXPECT_NE(r.out.find("FAIL"), std::string::npos);
+  // Without bounds, check only measures.
+  r = run(kCli, "check " + img + " " + bad + " -q");
+  EXPECT_EQ(r.code, 0) << r.err;
+}
+
+TEST(Cli, BadInputIsOneLineExitTwo) {
+  const auto missing = tmp_path("nope.nii.gz");
+  auto r = run(kCli, "info " + missing);
+  EXPECT_EQ(r.code, 2);
+  EXPECT_TRUE(one_line(r.err)) << r.err;
+  EXPECT_NE(r.err.find(missing), std::string::npos) << r.err;
+
+  const auto img = tmp_path("ball.nii.gz");
+  ASSERT_EQ(run(kCli, "phantom ball --size 12 -o " + img).code, 0);
+  const auto garbage = tmp_path("garbage.vtu");
+  {
+    std::ofstream f(garbage);
+    f << "<VTKFile type=\"UnstructuredGrid\"> not really";
+  }
+  r = run(kCli, "check " + img + " " + garbage);
+  EXPECT_EQ(r.code, 2);
+  EXPECT_TRUE(one_line(r.err)) << r.err;
+
+  // A 2D mesh against a 3D image.
+  auto disk = make_phantom("disk_hole", 16);
+  const auto mesh2 = test::voxel_mesh(std::get<Image2>(disk.value()));
+  const auto m2 = tmp_path("disk.vtu");
+  ASSERT_TRUE(write_mesh(mesh2, m2).ok());
+  r = run(kCli, "check " + img + " " + m2);
+  EXPECT_EQ(r.code, 2);
+  EXPECT_TRUE(one_line(r.err)) << r.err;
+
+  r = run(kCli, "phantom no_such_thing -o " + tmp_path("x.nii"));
+  EXPECT_EQ(r.code, 2);
+  EXPECT_FALSE(std::filesystem::exists(tmp_path("x.nii")));
+}
+
+TEST(Cli, MeshIsNotFaked) {
+  const auto img = tmp_path("ball.nii.gz");
+  ASSERT_EQ(run(kCli, "phantom ball --size 12 -o " + img).code, 0);
+  const auto out = tmp_path("ball.vtu");
+  const auto r = run(kCli, "mesh " + img + " -o " + out + " --angle 15 --hausdorff 1");
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.err.find("not implemented"), std::string::npos);
+  EXPECT_FALSE(std::filesystem::exists(out));
+}
