@@ -1,0 +1,36 @@
+// The isotropic label grid seen from the octree root: voxel p (root-local,
+// non-negative) is grid cell origin + p; everything outside the grid is
+// background. Lattice points of the tree live in half-voxel units
+// (`Lattice`), so leaf centres of one-voxel leaves are integers too.
+#pragma once
+#include <array>
+#include <cstdint>
+
+#include "hord/iso_grid.hpp"
+#include "octree/linear_tree.hpp"
+
+namespace hord::octree {
+
+template <int D>
+using Lattice = std::array<std::int32_t, D>;  // half-voxel units, root-local
+
+template <int D>
+struct RootedGrid {
+  const IsoGrid<D>* grid = nullptr;
+  IVec<D> origin{};  // grid index of root-local voxel 0
+  Label background = 0;
+
+  Label at(const Point<D>& p) const {
+    IVec<D> j{};
+    for (int a = 0; a < D; ++a) j[a] = origin[a] + p[a];
+    return grid->at_or(j, background);
+  }
+  // u-space (iso cell corners at integers) of a half-voxel lattice point.
+  Vec<D> to_u(const Lattice<D>& l) const {
+    Vec<D> u{};
+    for (int a = 0; a < D; ++a) u[a] = static_cast<double>(origin[a]) + 0.5 * l[a];
+    return u;
+  }
+};
+
+}  // namespace hord::octree

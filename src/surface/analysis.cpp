@@ -1,0 +1,512 @@
+#include "surface/analysis.hpp"
+
+#include <tbb/parallel_for.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <cstdlib>
+#include <atomic>
+#include <map>
+
+#include "check/complex_invariants.hpp"
+#include "surface/disk_test.hpp"
+
+namespace hord::surface {
+
+namespace {
+
+void mark(std::vector<char>& split, std::int64_t leaf) {
+  if (leaf >= 0) __atomic_store_n(&split[static_cast<std::size_t>(leaf)], 1, __ATOMIC_RELAXED);
+}
+
+struct UF {
+  std::vector<int> p;
+  explicit UF(std::size_t n) : p(n) {
+    for (std::size_t i = 0; i < n; ++i) p[i] = static_cast<int>(i);
+  }
+  int find(int x) {
+    while (p[static_cast<std::size_t>(x)] != x) x = p[static_cast<std::size_t>(x)] = p[static_cast<std::size_t>(p[static_cast<std::size_t>(x)])];
+    return x;
+  }
+  void unite(int a, int b) { p[static_cast<std::size_t>(find(a))] = find(b); }
+};
+
+bool uniform(const std::vector<LabelSet>& ls, std::int64_t leaf) {
+  return leaf < 0 || ls[static_cast<std::size_t>(leaf)].n == 1;
+}
+Label uniform_label(const std::vector<LabelSet>& ls, std::int64_t leaf, Label bg) {
+  return leaf < 0 ? bg : ls[static_cast<std::size_t>(leaf)].a;
+}
+
+// ------------------------------------------------------------------ edges
+
+EdgeInfo analyse_edge(const MinEdge& e, const LinearTree<3>& t, const RootedGrid<3>& g,
+                      const std::vector<LabelSet>& ls, std::vector<char>& split, std::atomic<std::int64_t>& reason) {
+  EdgeInfo info;
+  bool all_uniform = true;
+  for (auto n : e.around) all_uniform &= uniform(ls, n);
+  if (all_uniform || e.length == 1) return info;
+  // The labels around the edge at its two ends: if they differ, the image
+  // boundary crosses the edge and the coarse surface crosses it at its midpoint.
+  const int b = (e.axis + 1) % 3, c = (e.axis + 2) % 3;
+  const int qb[4] = {-1, 0, 0, -1}, qc[4] = {-1, -1, 0, 0};
+  auto tuple_at = [&](std::int32_t k) {
+    std::uint64_t tuple = 0;
+    for (int q = 0; q < 4; ++q) {
+      Point<3> p = e.anchor;
+      p[e.axis] += k;
+      p[b] += qb[q];
+      p[c] += qc[q];
+      tuple = tuple << 16 | g.at(p);
+    }
+    return tuple;
+  };
+  if (tuple_at(0) == tuple_at(e.length - 1)) return info;
+  // The midpoint of an edge that is only half of a bigger leaf's edge would be
+  // a quarter point of that leaf (bad angles in its fill): there the crossing
+  // is moved to the edge's lower end instead (see the face pieces).
+  info.midpoint = e.full_in_all;
+  (void)t;
+  (void)split;
+  (void)reason;
+  return info;
+}
+
+// ------------------------------------------------------------------ faces
+
+struct FaceGeom {
+  int b, c;
+  // Side k runs from corner k to corner k+1: its start offset and direction in (b, c).
+  static constexpr int start[4][2] = {{0, 0}, {1, 0}, {1, 1}, {0, 1}};
+  static constexpr int dir[4][2] = {{1, 0}, {0, 1}, {-1, 0}, {0, -1}};
+};
+
+FaceInfo analyse_face(const MinFace<3>& f, const LinearTree<3>& t, const RootedGrid<3>& g,
+                      const std::vector<LabelSet>& ls, const std::vector<MinEdge>& edges,
+                      const std::vector<EdgeInfo>& edge_info, const std::unordered_map<std::uint64_t, std::int64_t>& edge_index,
+                      std::vector<char>& split, std::atomic<std::int64_t>& reason) {
+  FaceInfo info;
+  const int a = f.axis, b = (a + 1) % 3, c = (a + 2) % 3;
+  const std::int32_t s = f.size;
+  std::array<std::pair<bool, bool>, 4> edge_mid{};  // (side is one minimal edge, it has a midpoint)
+  for (int k = 0; k < 4; ++k) {
+    Point<3> p0 = f.anchor;
+    p0[b] += FaceGeom::start[k][0] * s;
+    p0[c] += FaceGeom::start[k][1] * s;
+    Point<3> p1 = p0;
+    p1[b] += FaceGeom::dir[k][0] * s;
+    p1[c] += FaceGeom::dir[k][1] * s;
+    const Point<3> lo = std::min(p0, p1);
+    const int eaxis = FaceGeom::dir[k][0] != 0 ? b : c;
+    auto it = edge_index.find(element_key(eaxis, lo, s));
+    if (it != edge_index.end()) {
+      info.mid[k] = edge_info[static_cast<std::size_t>(it->second)].midpoint;
+      edge_mid[k] = {true, info.mid[k]};
+    } else {
+      info.mid[k] = true;  // split by a smaller leaf at its midpoint
+    }
+    }
+  auto type_at = [&](std::int32_t u, std::int32_t v) {
+    Point<3> p = f.anchor;
+    p[b] += u;
+    p[c] += v;
+    Point<3> q = p;
+    q[a] -= 1;
+    return make_pair_type(g.at(q), g.at(p));
+  };
+  if (uniform(ls, f.below) && uniform(ls, f.above)) {
+    const PairType ty = make_pair_type(uniform_label(ls, f.below, g.background), uniform_label(ls, f.above, g.background));
+    for (auto& p : info.piece) p = {ty, ty};
+    return info;
+  }
+  auto fail = [&] {
+    info.ok = false;
+    ++reason;
+    if (s == 1) return;  // a one-voxel face is always representable
+    const std::int32_t sb = f.below >= 0 ? t.leaf_size(static_cast<std::size_t>(f.below)) : 0;
+    const std::int32_t sa = f.above >= 0 ? t.leaf_size(static_cast<std::size_t>(f.above)) : 0;
+    if (sb == s) mark(split, f.below);
+    if (sa == s) mark(split, f.above);
+  };
+  // The sector over each piece of the perimeter takes a pixel's pair type: a
+  // piece ending at an edge midpoint takes the pixel at its corner end (the
+  // crossing sits at the midpoint); any other piece takes the pixel at its end
+  // of larger coordinate (a crossing inside it is moved to its lower end, the
+  // same way for every face around that edge).
+  for (int k = 0; k < 4; ++k) {
+    const bool plus = k < 2;  // sides 0, 1 run towards larger coordinates
+    auto ring = [&](std::int32_t idx) {
+      const std::int32_t u0 = FaceGeom::start[k][0] ? s - 1 : 0, v0 = FaceGeom::start[k][1] ? s - 1 : 0;
+      return type_at(u0 + FaceGeom::dir[k][0] * idx, v0 + FaceGeom::dir[k][1] * idx);
+    };
+    const bool split_side = !edge_mid[k].first;  // two half edges, a vertex at the middle
+    if (!info.mid[k]) {
+      const PairType ty = ring(plus ? s - 1 : 0);
+      info.piece[k] = {ty, ty};
+    } else if (!split_side) {
+      info.piece[k] = {ring(0), ring(s - 1)};  // the edge's own midpoint takes the crossing
+    } else {
+      const std::int32_t h = s / 2;
+      info.piece[k] = plus ? std::array<PairType, 2>{ring(h - 1), ring(s - 1)} : std::array<PairType, 2>{ring(0), ring(h)};
+    }
+  }
+  const FacePartition fp = face_partition(info.mid, info.piece);
+  info.runs = fp.runs;
+  if (!fp.ok) fail();
+  return info;
+}
+
+// ------------------------------------------------------------------ leaves
+
+// The image inside the closed leaf against the coarse structure of the leaf:
+// the single manifold condition, each material connected with χ 1 (the coarse
+// cone is), and per label pair the same interface components and χ.
+bool leaf_conditions(const LinearTree<3>& t, std::size_t i, const RootedGrid<3>& g, const LabelSet& ls,
+                     const std::vector<Sector>& sectors, std::atomic<std::int64_t>& manifold,
+                     std::atomic<std::int64_t>& local_topology) {
+  using detail::GroupedCell;
+  const Point<3> A = t.anchor(i);
+  const std::int32_t s = t.leaf_size(i);
+  const std::int64_t n1 = s + 1;
+  auto vid = [&](std::int32_t x, std::int32_t y, std::int32_t z) { return x + n1 * (y + n1 * static_cast<std::int64_t>(z)); };
+  auto at = [&](std::int32_t x, std::int32_t y, std::int32_t z) { return g.at({A[0] + x, A[1] + y, A[2] + z}); };
+  std::vector<std::array<std::int64_t, 4>> all;
+  std::map<std::pair<Label, Label>, std::vector<std::array<std::int64_t, 4>>> image_pairs;
+  for (int a = 0; a < 3; ++a) {
+    const int b = (a + 1) % 3, c = (a + 2) % 3;
+    for (std::int32_t k = 0; k <= s; ++k) {
+      if (ls.n == 1 && k > 0 && k < s) continue;  // no interior boundary in a uniform leaf
+      for (std::int32_t v = 0; v < s; ++v)
+        for (std::int32_t u = 0; u < s; ++u) {
+          std::array<std::int32_t, 3> lo{}, hi{};
+          lo[a] = k - 1, hi[a] = k;
+          lo[b] = hi[b] = u;
+          lo[c] = hi[c] = v;
+          const Label l0 = at(lo[0], lo[1], lo[2]), l1 = at(hi[0], hi[1], hi[2]);
+          if (l0 == l1) continue;
+          std::array<std::int64_t, 4> q{};
+          std::array<std::int32_t, 3> p{};
+          p[a] = k;
+          const int db[4] = {0, 1, 1, 0}, dc[4] = {0, 0, 1, 1};
+          for (int j = 0; j < 4; ++j) {
+            p[b] = u + db[j];
+            p[c] = v + dc[j];
+            q[static_cast<std::size_t>(j)] = vid(p[0], p[1], p[2]);
+          }
+          all.push_back(q);
+          image_pairs[{std::min(l0, l1), std::max(l0, l1)}].push_back(q);
+        }
+    }
+  }
+  if (all.empty()) return true;
+  if (!disk_test(all).disk) {
+    ++manifold;
+    return false;
+  }
+  // Each material of a two-material leaf: one component, χ = 1.
+  if (ls.n == 2) {
+    for (Label L : {ls.a, ls.b}) {
+      std::vector<std::int32_t> id(static_cast<std::size_t>(s) * s * s, -1);
+      UF uf(id.size());
+      std::vector<std::array<std::int32_t, 3>> cells;
+      for (std::int32_t z = 0; z < s; ++z)
+        for (std::int32_t y = 0; y < s; ++y)
+          for (std::int32_t x = 0; x < s; ++x)
+            if (at(x, y, z) == L) id[static_cast<std::size_t>(x + s * (y + s * z))] = 1, cells.push_back({x, y, z});
+      for (const auto& c0 : cells) {
+        const int k0 = c0[0] + s * (c0[1] + s * c0[2]);
+        for (int dz = -1; dz <= 1; ++dz)
+          for (int dy = -1; dy <= 1; ++dy)
+            for (int dx = -1; dx <= 1; ++dx) {
+              const std::int32_t x = c0[0] + dx, y = c0[1] + dy, z = c0[2] + dz;
+              if (x < 0 || y < 0 || z < 0 || x >= s || y >= s || z >= s) continue;
+              const int k1 = x + s * (y + s * z);
+              if (id[static_cast<std::size_t>(k1)] >= 0) uf.unite(k0, k1);
+            }
+      }
+      const int root = uf.find(cells[0][0] + s * (cells[0][1] + s * cells[0][2]));
+      for (const auto& c0 : cells)
+        if (uf.find(c0[0] + s * (c0[1] + s * c0[2])) != root) {
+          ++local_topology;
+          return false;
+        }
+      // χ of the closed union: count lattice vertices, edges, faces, cubes of its closure.
+      std::int64_t chi = 0;
+      for (std::int32_t z = 0; z <= s; ++z)
+        for (std::int32_t y = 0; y <= s; ++y)
+          for (std::int32_t x = 0; x <= s; ++x)
+            for (int S = 0; S < 8; ++S) {
+              const int sx = S & 1, sy = (S >> 1) & 1, sz = (S >> 2) & 1;
+              if ((sx && x == s) || (sy && y == s) || (sz && z == s)) continue;
+              bool touches = false;
+              for (int cz = sz ? 0 : -1; cz <= 0 && !touches; ++cz)
+                for (int cy = sy ? 0 : -1; cy <= 0 && !touches; ++cy)
+                  for (int cx = sx ? 0 : -1; cx <= 0 && !touches; ++cx) {
+                    const std::int32_t X = x + cx, Y = y + cy, Z = z + cz;
+                    if (X < 0 || Y < 0 || Z < 0 || X >= s || Y >= s || Z >= s) continue;
+                    touches = id[static_cast<std::size_t>(X + s * (Y + s * Z))] >= 0;
+                  }
+              if (touches) chi += ((sx + sy + sz) & 1) ? -1 : 1;
+            }
+      if (chi != 1) {
+        ++local_topology;
+        return false;
+      }
+    }
+  }
+  // Interfaces per label pair: image voxel faces in the closed leaf against the
+  // coarse triangles in it (the fan over the cycle and the face sectors).
+  std::map<std::pair<Label, Label>, std::vector<std::array<std::int64_t, 3>>> coarse_pairs;
+  auto pack = [](const Lattice<3>& p) {
+    return static_cast<std::int64_t>(p[0]) | static_cast<std::int64_t>(p[1]) << 21 | static_cast<std::int64_t>(p[2]) << 42;
+  };
+  const Lattice<3> C{2 * A[0] + s, 2 * A[1] + s, 2 * A[2] + s};
+  for (const auto& sc : sectors)
+    if (sc.label != sc.other)
+      coarse_pairs[{std::min(sc.label, sc.other), std::max(sc.label, sc.other)}].push_back({pack(sc.centre), pack(sc.v), pack(sc.w)});
+  if (ls.n == 2)
+    for (const auto& e : sector_edges(sectors, nullptr)) {
+      const auto& x = sectors[static_cast<std::size_t>(e.s0)];
+      const auto& y = sectors[static_cast<std::size_t>(e.s1)];
+      if (x.label != y.label)
+        coarse_pairs[{std::min(x.label, y.label), std::max(x.label, y.label)}].push_back({pack(C), pack(e.a), pack(e.b)});
+    }
+  if (image_pairs.size() != coarse_pairs.size()) {
+    ++local_topology;
+    return false;
+  }
+  std::vector<GroupedCell<4>> iq;
+  std::vector<GroupedCell<3>> ct;
+  std::int32_t gi = 0;
+  auto jt = coarse_pairs.begin();
+  for (auto it = image_pairs.begin(); it != image_pairs.end(); ++it, ++jt, ++gi) {
+    if (it->first != jt->first) {
+      ++local_topology;
+      return false;
+    }
+    for (const auto& q : it->second) iq.push_back({gi, q});
+    for (const auto& tr : jt->second) ct.push_back({gi, tr});
+  }
+  const auto ii = detail::complex_invariants<4>(std::move(iq), gi);
+  const auto ci = detail::complex_invariants<3>(std::move(ct), gi);
+  for (std::int32_t k = 0; k < gi; ++k)
+    if (!(ii[static_cast<std::size_t>(k)] == ci[static_cast<std::size_t>(k)])) {
+      ++local_topology;
+      return false;
+    }
+  return true;
+}
+
+// One connected region per material on the leaf's surface, separated by a
+// single simple cycle.
+bool surface_cycle_ok(const std::vector<Sector>& sec, const LabelSet& ls) {
+  if (ls.n != 2) return true;
+  bool has_a = false, has_b = false;
+  for (const auto& t : sec) has_a |= t.label == ls.a, has_b |= t.label == ls.b;
+  if (!has_a || !has_b) return false;
+  bool closed = false;
+  const auto edges = sector_edges(sec, &closed);
+  if (!closed) return false;
+  UF uf(sec.size());
+  std::vector<std::pair<Lattice<3>, Lattice<3>>> cycle;
+  std::vector<Lattice<3>> ends;
+  for (const auto& e : edges) {
+    if (sec[static_cast<std::size_t>(e.s0)].label == sec[static_cast<std::size_t>(e.s1)].label) {
+      uf.unite(e.s0, e.s1);
+    } else {
+      cycle.emplace_back(e.a, e.b);
+      ends.push_back(e.a);
+      ends.push_back(e.b);
+    }
+  }
+  int root_a = -1, root_b = -1;
+  for (std::size_t k = 0; k < sec.size(); ++k) {
+    const int r = uf.find(static_cast<int>(k));
+    int& root = sec[k].label == ls.a ? root_a : root_b;
+    if (root < 0) root = r;
+    else if (root != r) return false;
+  }
+  // Every cycle vertex in exactly two cycle edges, and the cycle connected.
+  std::sort(ends.begin(), ends.end());
+  std::vector<Lattice<3>> vs;
+  for (std::size_t i = 0; i < ends.size();) {
+    std::size_t j = i;
+    while (j < ends.size() && ends[j] == ends[i]) ++j;
+    if (j - i != 2) return false;
+    vs.push_back(ends[i]);
+    i = j;
+  }
+  UF cu(vs.size());
+  auto id = [&](const Lattice<3>& v) { return static_cast<int>(std::lower_bound(vs.begin(), vs.end(), v) - vs.begin()); };
+  for (const auto& [x, y] : cycle) cu.unite(id(x), id(y));
+  for (std::size_t k = 1; k < vs.size(); ++k)
+    if (cu.find(static_cast<int>(k)) != cu.find(0)) return false;
+  return true;
+}
+
+}  // namespace
+
+std::uint64_t element_key(int axis, const Point<3>& anchor, std::int32_t size) {
+  // 20 bits per coordinate (root <= 2^20), 2 bits axis, size as its level (5 bits).
+  int level = 0;
+  while ((1 << level) < size) ++level;
+  return (static_cast<std::uint64_t>(anchor[0]) | static_cast<std::uint64_t>(anchor[1]) << 20 |
+          static_cast<std::uint64_t>(anchor[2]) << 40) * 4 * 32 +
+         static_cast<std::uint64_t>(axis) * 32 + static_cast<std::uint64_t>(level);
+}
+
+std::size_t Analysis::splits() const {
+  std::size_t n = 0;
+  for (char c : split) n += c != 0;
+  return n;
+}
+
+FaceFan face_fan(const MinFace<3>& f, const FaceInfo& info) {
+  FaceFan fan;
+  const int a = f.axis, b = (a + 1) % 3, c = (a + 2) % 3;
+  const std::int32_t s = f.size;
+  Lattice<3> o{2 * f.anchor[0], 2 * f.anchor[1], 2 * f.anchor[2]};
+  auto at = [&](std::int32_t db, std::int32_t dc) {  // offsets in half voxels
+    Lattice<3> p = o;
+    p[b] += db;
+    p[c] += dc;
+    return p;
+  };
+  fan.centre = at(s, s);
+  const std::int32_t cs[4][2] = {{0, 0}, {2 * s, 0}, {2 * s, 2 * s}, {0, 2 * s}};
+  for (int k = 0; k < 4; ++k) {
+    fan.ring.push_back(at(cs[k][0], cs[k][1]));
+    fan.sector.push_back(info.piece[k][0]);
+    if (info.mid[k]) {
+      const int n = (k + 1) % 4;
+      fan.ring.push_back(at((cs[k][0] + cs[n][0]) / 2, (cs[k][1] + cs[n][1]) / 2));
+      fan.sector.push_back(info.piece[k][1]);
+    }
+  }
+  return fan;
+}
+
+FacePartition face_partition(const std::array<bool, 4>& mid, const std::array<std::array<PairType, 2>, 4>& piece) {
+  FacePartition out;
+  // Ring of pieces: piece j runs from perimeter vertex j to j+1.
+  std::vector<PairType> seq;
+  for (int k = 0; k < 4; ++k) {
+    seq.push_back(piece[static_cast<std::size_t>(k)][0]);
+    if (mid[static_cast<std::size_t>(k)]) seq.push_back(piece[static_cast<std::size_t>(k)][1]);
+  }
+  const int m = static_cast<int>(seq.size());
+  for (int j = 0; j < m; ++j)
+    if (seq[static_cast<std::size_t>(j)] != seq[static_cast<std::size_t>((j + m - 1) % m)]) out.spokes.push_back(j);
+  out.runs = out.spokes.empty() ? 1 : static_cast<int>(out.spokes.size());
+  std::vector<PairType> run_types;
+  for (int j : out.spokes) run_types.push_back(seq[static_cast<std::size_t>(j)]);
+  std::sort(run_types.begin(), run_types.end());
+  out.ok = std::unique(run_types.begin(), run_types.end()) == run_types.end();
+  return out;
+}
+
+std::vector<SectorEdge> sector_edges(const std::vector<Sector>& sec, bool* closed) {
+  struct E {
+    Lattice<3> a, b;
+    int s;
+    bool operator<(const E& o) const { return std::tie(a, b, s) < std::tie(o.a, o.b, o.s); }
+  };
+  std::vector<E> es;
+  es.reserve(sec.size() * 3);
+  auto add = [&](const Lattice<3>& x, const Lattice<3>& y, int k) { es.push_back(x < y ? E{x, y, k} : E{y, x, k}); };
+  for (std::size_t k = 0; k < sec.size(); ++k) {
+    add(sec[k].centre, sec[k].v, static_cast<int>(k));
+    add(sec[k].v, sec[k].w, static_cast<int>(k));
+    add(sec[k].w, sec[k].centre, static_cast<int>(k));
+  }
+  std::sort(es.begin(), es.end());
+  std::vector<SectorEdge> out;
+  bool ok = true;
+  for (std::size_t i = 0; i < es.size();) {
+    std::size_t j = i + 1;
+    while (j < es.size() && es[j].a == es[i].a && es[j].b == es[i].b) ++j;
+    if (j - i == 2) out.push_back({es[i].a, es[i].b, es[i].s, es[i + 1].s});
+    else ok = false;
+    i = j;
+  }
+  if (closed) *closed = ok;
+  return out;
+}
+
+std::vector<Sector> leaf_sectors(const LinearTree<3>& t, const Analysis& an, std::size_t leaf) {
+  (void)t;
+  std::vector<Sector> out;
+  for (std::int64_t j = an.leaf_face_offsets[leaf]; j < an.leaf_face_offsets[leaf + 1]; ++j) {
+    const std::size_t fi = static_cast<std::size_t>(an.leaf_faces[static_cast<std::size_t>(j)]);
+    const auto& f = an.faces[fi];
+    const bool above = f.above == static_cast<std::int64_t>(leaf);  // the leaf is on the face's positive side
+    const FaceFan fan = face_fan(f, an.face_info[fi]);
+    const std::size_t m = fan.ring.size();
+    for (std::size_t k = 0; k < m; ++k) {
+      const PairType ty = fan.sector[k];
+      const Label mine = above ? pair_above(ty) : pair_below(ty);
+      const Label other = above ? pair_below(ty) : pair_above(ty);
+      out.push_back({fan.centre, fan.ring[k], fan.ring[(k + 1) % m], mine, other});
+    }
+  }
+  return out;
+}
+
+Analysis analyse(const LinearTree<3>& t, const RootedGrid<3>& g, const octree::LabelPyramid<3>& pyramid) {
+  Analysis an;
+  auto clock = [] { return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count(); };
+  const double t0 = clock();
+  const std::size_t n = t.size();
+  an.leaf_labels.resize(n);
+  an.split.assign(n, 0);
+  tbb::parallel_for(std::size_t(0), n, [&](std::size_t i) { an.leaf_labels[i] = pyramid.query(t.anchor(i), t.levels[i]); });
+  an.faces = minimal_faces(t);
+  an.edges = minimal_edges(t);
+  an.leaf_face_offsets.assign(n + 1, 0);
+  for (const auto& f : an.faces)
+    for (std::int64_t l : {f.below, f.above})
+      if (l >= 0) ++an.leaf_face_offsets[static_cast<std::size_t>(l) + 1];
+  for (std::size_t i = 0; i < n; ++i) an.leaf_face_offsets[i + 1] += an.leaf_face_offsets[i];
+  an.leaf_faces.resize(static_cast<std::size_t>(an.leaf_face_offsets[n]));
+  {
+    std::vector<std::int64_t> fill(an.leaf_face_offsets.begin(), an.leaf_face_offsets.end() - 1);
+    for (std::size_t k = 0; k < an.faces.size(); ++k)
+      for (std::int64_t l : {an.faces[k].below, an.faces[k].above})
+        if (l >= 0) an.leaf_faces[static_cast<std::size_t>(fill[static_cast<std::size_t>(l)]++)] = static_cast<std::int32_t>(k);
+  }
+  for (std::size_t k = 0; k < an.edges.size(); ++k)
+    an.edge_index.emplace(element_key(an.edges[k].axis, an.edges[k].anchor, an.edges[k].length), static_cast<std::int64_t>(k));
+
+  const double t1 = clock();
+  std::atomic<std::int64_t> r_mat{0}, r_man{0}, r_int{0}, r_edge{0}, r_face{0}, r_cyc{0};
+  for (std::size_t i = 0; i < n; ++i)
+    if (an.leaf_labels[i].n >= 3) an.split[i] = 1, ++r_mat;
+
+  an.edge_info.resize(an.edges.size());
+  tbb::parallel_for(std::size_t(0), an.edges.size(), [&](std::size_t k) {
+    an.edge_info[k] = analyse_edge(an.edges[k], t, g, an.leaf_labels, an.split, r_edge);
+  });
+  an.face_info.resize(an.faces.size());
+  tbb::parallel_for(std::size_t(0), an.faces.size(), [&](std::size_t k) {
+    an.face_info[k] = analyse_face(an.faces[k], t, g, an.leaf_labels, an.edges, an.edge_info, an.edge_index, an.split, r_face);
+  });
+  const double t2 = clock();
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 16), [&](const auto& r) {
+    for (std::size_t i = r.begin(); i != r.end(); ++i) {
+      if (t.levels[i] == 0 || an.leaf_labels[i].n >= 3) continue;
+      const auto sectors = leaf_sectors(t, an, i);
+      if (an.leaf_labels[i].n == 2 && !surface_cycle_ok(sectors, an.leaf_labels[i])) {
+        ++r_cyc;
+        mark(an.split, static_cast<std::int64_t>(i));
+        continue;
+      }
+      if (!leaf_conditions(t, i, g, an.leaf_labels[i], sectors, r_man, r_int)) mark(an.split, static_cast<std::int64_t>(i));
+    }
+  });
+  an.reasons = {r_mat, r_man, r_int, r_edge, r_face, r_cyc};
+  if (std::getenv("HORD_DEBUG")) std::fprintf(stderr, "  analyse: skeleton %.2fs, edges+faces %.2fs, leaves %.2fs\n", t1 - t0, t2 - t1, clock() - t2);
+  return an;
+}
+
+}  // namespace hord::surface

@@ -1,0 +1,123 @@
+// Deciding, for a balanced octree over a label image, which leaves must split
+// so that the coarse surface (fans from leaf centres over the patterns of the
+// minimal faces) is equivalent to the image boundary cell by cell:
+//
+// - leaves hold at most two materials; the image boundary inside a closed leaf
+//   is one disk (the single manifold condition); for two materials their
+//   interface inside the leaf is one properly embedded disk;
+// - along every minimal edge the cyclic 4-tuple of voxel labels around it
+//   changes at most once; a change puts a vertex at the edge's midpoint, which
+//   is allowed only on an edge that is a full edge of every leaf around it
+//   (so the fill never sees quarter points);
+// - on every minimal face the (below, above) label pairs of its pixels form a
+//   cone-like partition: one region per run of the perimeter pattern (at most
+//   four runs of distinct pairs), no pinches, one interior junction point when
+//   three or four regions meet. The coarse face is the fan from the face centre
+//   whose sectors take the pattern's pairs;
+// - every two-material leaf's surface sectors split into one connected region
+//   per material, separated by a single simple cycle.
+// One-voxel leaves never split: their surface is the voxel faces themselves.
+#pragma once
+#include <array>
+#include <cstdint>
+#include <string>
+#include <unordered_map>
+#include <vector>
+
+#include "octree/label_summary.hpp"
+#include "octree/rooted_grid.hpp"
+#include "surface/skeleton.hpp"
+
+namespace hord::surface {
+
+using octree::LabelSet;
+using octree::Lattice;
+using octree::RootedGrid;
+
+using PairType = std::uint32_t;  // (label below << 16) | label above
+inline Label pair_below(PairType t) { return static_cast<Label>(t >> 16); }
+inline Label pair_above(PairType t) { return static_cast<Label>(t & 0xffff); }
+inline PairType make_pair_type(Label below, Label above) { return (PairType(below) << 16) | above; }
+
+struct EdgeInfo {
+  bool midpoint = false;  // a vertex at the midpoint
+  bool ok = true;
+};
+
+// The coarse pattern of a minimal face (3D): four sides c_k -> c_{k+1} with
+// corners c0 = (0,0), c1 = (s,0), c2 = (s,s), c3 = (0,s) in the (axis+1,
+// axis+2) plane; each side has a midpoint vertex or not; each half side (or
+// whole side) carries the pair type of the sector over it.
+struct FaceInfo {
+  bool ok = true;
+  std::array<bool, 4> mid{};
+  std::array<std::array<PairType, 2>, 4> piece{};  // [side][half]; both halves equal without midpoint
+  int runs = 1;
+};
+
+// The face table: from the perimeter pattern of a minimal face (which sides
+// have a midpoint vertex, and the pair type over each piece) the fan partition
+// it gets. The spokes of the fan to the perimeter vertices where the type
+// changes are the intersection edges; the partition is valid unless a type
+// owns two separate arcs of the perimeter (the saddle), which no fan from the
+// centre can represent: then the face is refined.
+struct FacePartition {
+  bool ok = true;
+  int runs = 1;                         // cyclic runs of the perimeter types
+  std::vector<int> spokes;              // perimeter vertex indices (in ring order) where the type changes
+};
+FacePartition face_partition(const std::array<bool, 4>& mid, const std::array<std::array<PairType, 2>, 4>& piece);
+
+// Why leaves were split, for reports.
+struct SplitReasons {
+  std::int64_t materials = 0, manifold = 0, interface_disk = 0, edges = 0, faces = 0, cycle = 0;
+};
+
+struct Analysis {
+  std::vector<LabelSet> leaf_labels;
+  std::vector<MinFace<3>> faces;
+  std::vector<FaceInfo> face_info;
+  std::vector<MinEdge> edges;
+  std::vector<EdgeInfo> edge_info;
+  // Minimal faces on the surface of each leaf, compressed rows (in face order).
+  std::vector<std::int64_t> leaf_face_offsets;
+  std::vector<std::int32_t> leaf_faces;
+  std::unordered_map<std::uint64_t, std::int64_t> edge_index;
+  std::vector<char> split;  // per leaf
+  SplitReasons reasons;
+  std::size_t splits() const;
+};
+
+std::uint64_t element_key(int axis, const Point<3>& anchor, std::int32_t size);
+
+// Analyses the whole tree (parallel). `pyramid` answers the labels of a leaf.
+Analysis analyse(const LinearTree<3>& tree, const RootedGrid<3>& grid, const octree::LabelPyramid<3>& pyramid);
+
+// The surface sectors of leaf i: for each of its faces' minimal faces, the fan
+// triangles (face centre, v, w) in half-voxel lattice coordinates, with the
+// leaf's own label on each.
+struct Sector {
+  Lattice<3> centre, v, w;
+  Label label;        // the leaf's label on this sector
+  Label other;        // the label on the other side of the face
+};
+std::vector<Sector> leaf_sectors(const LinearTree<3>& tree, const Analysis& an, std::size_t leaf);
+
+// The edges of a leaf's sectors, each with the two sectors sharing it (the
+// sectors tile the closed cube surface). `closed` is false if some edge is not
+// shared by exactly two sectors.
+struct SectorEdge {
+  Lattice<3> a, b;  // a < b
+  int s0, s1;
+};
+std::vector<SectorEdge> sector_edges(const std::vector<Sector>& sectors, bool* closed);
+
+// Perimeter vertices and sector types of minimal face f, in cyclic order.
+struct FaceFan {
+  Lattice<3> centre;
+  std::vector<Lattice<3>> ring;     // perimeter vertices
+  std::vector<PairType> sector;     // sector k spans ring[k] -> ring[k+1]
+};
+FaceFan face_fan(const MinFace<3>& f, const FaceInfo& info);
+
+}  // namespace hord::surface

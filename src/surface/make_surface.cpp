@@ -1,0 +1,79 @@
+#include <chrono>
+
+#include "hord/atomic_file.hpp"
+#include "hord/iso_grid.hpp"
+#include "hord/surface.hpp"
+#include "io/mesh_io_impl.hpp"
+#include "surface/refine.hpp"
+
+namespace hord {
+
+namespace {
+OctreeSummary summarise(const surface::Refined& rf) {
+  OctreeSummary s;
+  s.rounds = rf.stats.rounds;
+  s.leaves = static_cast<std::int64_t>(rf.tree.size());
+  s.leaves_per_level.assign(static_cast<std::size_t>(rf.tree.root_level) + 1, 0);
+  for (auto l : rf.tree.levels) ++s.leaves_per_level[l];
+  for (const auto& ls : rf.analysis.leaf_labels) s.two_material_leaves += ls.n == 2;
+  const auto& r = rf.stats.reasons;
+  s.split_materials = rf.stats.material_splits + r.materials;
+  s.split_manifold = r.manifold;
+  s.split_interface = r.interface_disk;
+  s.split_edges = r.edges;
+  s.split_faces = r.faces;
+  s.split_cycle = r.cycle;
+  s.split_fidelity = rf.stats.fidelity_splits;
+  s.split_balance = rf.stats.balance_splits;
+  s.root_level = rf.tree.root_level;
+  for (int a = 0; a < 3; ++a) s.root_origin[static_cast<std::size_t>(a)] = rf.rooted.origin[a];
+  return s;
+}
+}  // namespace
+
+Result<SurfaceResult> make_surface(const Image3& image, const SurfaceOptions& opt) {
+  return catch_failure("surface", [&]() -> Result<SurfaceResult> {
+    if (opt.h_im < 0 || opt.h_mi < 0) return Error{"surface: Hausdorff bounds must be >= 0"};
+    const IsoGrid<3> iso = make_iso_grid(image);
+    surface::RefineOptions ro;
+    const double unit = opt.mm ? iso.cell : 1.0;
+    ro.h_im = opt.h_im / unit;
+    ro.h_mi = opt.h_mi / unit;
+    ro.background = opt.background;
+    ro.progress = opt.progress;
+    const surface::Refined rf = surface::refine(iso, ro);
+    SurfaceResult out;
+    out.octree = summarise(rf);
+    out.seconds = rf.stats.seconds;
+    const auto& S = rf.surface;
+    out.surface.points.resize(S.points.size());
+    for (std::size_t i = 0; i < S.points.size(); ++i) out.surface.points[i] = iso.u_to_world(surface::lattice_to_u(rf.rooted, S.points[i]));
+    out.surface.facets = S.tris;
+    out.surface.sides.resize(S.sides.size());
+    for (std::size_t i = 0; i < S.sides.size(); ++i) out.surface.sides[i] = {S.sides[i][0], S.sides[i][1]};
+    // Leaves as boxes.
+    for (std::size_t i = 0; i < rf.tree.size(); ++i) {
+      const auto a = rf.tree.anchor(i);
+      const std::int32_t s = rf.tree.leaf_size(i);
+      std::array<std::int32_t, 8> cell{};
+      for (int c = 0; c < 8; ++c) {
+        octree::Lattice<3> p{2 * (a[0] + (c & 1) * s), 2 * (a[1] + ((c >> 1) & 1) * s), 2 * (a[2] + ((c >> 2) & 1) * s)};
+        cell[static_cast<std::size_t>(c)] = static_cast<std::int32_t>(out.leaf_points.size());
+        out.leaf_points.push_back(iso.u_to_world(surface::lattice_to_u(rf.rooted, p)));
+      }
+      out.leaf_cells.push_back(cell);
+      out.leaf_level.push_back(rf.tree.levels[i]);
+      out.leaf_materials.push_back(rf.analysis.leaf_labels[i].n);
+    }
+    return out;
+  });
+}
+
+Result<void> write_octree(const SurfaceResult& r, const std::string& path) {
+  return write_atomically(path, [&](const std::string& tmp) -> Result<void> {
+    io::write_vtu_boxes<3>(r.leaf_points, r.leaf_cells, {{"level", r.leaf_level}, {"materials", r.leaf_materials}}, tmp);
+    return {};
+  });
+}
+
+}  // namespace hord

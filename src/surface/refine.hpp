@@ -1,0 +1,49 @@
+// The refinement loop of HORD §3.1: split until every leaf satisfies the cell
+// conditions (analysis.hpp) and the surface satisfies both one-sided Hausdorff
+// bounds for every material; then the surface is final.
+#pragma once
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "hord/iso_grid.hpp"
+#include "octree/label_summary.hpp"
+#include "surface/analysis.hpp"
+#include "surface/surface_build.hpp"
+
+namespace hord::surface {
+
+struct RefineOptions {
+  double h_im = 1.0, h_mi = 1.0;  // in iso voxels
+  Label background = 0;
+  double certify_tolerance = 1e-3;
+  int max_rounds = 1000;
+  std::function<void(const std::string&, double)> progress;
+};
+
+struct RefineStats {
+  int rounds = 0;
+  std::int64_t topology_splits = 0, fidelity_splits = 0, material_splits = 0, balance_splits = 0;
+  SplitReasons reasons;  // accumulated over rounds
+  std::vector<std::pair<std::string, double>> seconds;
+};
+
+struct Refined {
+  const IsoGrid<3>* grid = nullptr;
+  RootedGrid<3> rooted;
+  LinearTree<3> tree;
+  Analysis analysis;
+  LatticeSurface surface;
+  RefineStats stats;
+};
+
+// The octree root: a power of two enclosing every non-background cell plus a
+// margin of at least max(bound, 1) cells. Throws Failure on an empty image.
+RootedGrid<3> place_root(const IsoGrid<3>& grid, Label background, double margin, int* root_level);
+
+Refined refine(const IsoGrid<3>& grid, const RefineOptions& options);
+
+// u-space coordinates of a lattice point.
+Vec<3> lattice_to_u(const RootedGrid<3>& g, const Lattice<3>& p);
+
+}  // namespace hord::surface
