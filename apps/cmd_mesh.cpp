@@ -1,34 +1,131 @@
-// `hord mesh`: declared with its final options; the meshing pipeline is not
-// implemented yet, so it refuses instead of producing anything.
+// `hord mesh INPUT -o OUTPUT`: refine, fill, decimate; summary and JSON report.
+#include <fmt/format.h>
+#include <fmt/ranges.h>
+#include <tbb/global_control.h>
+
+#include <chrono>
+#include <iostream>
+
 #include "cli.hpp"
+#include "hord/image_io.hpp"
+#include "hord/mesh_io.hpp"
+#include "hord/mesher.hpp"
+#include "hord/progress.hpp"
+#include "io_helpers.hpp"
 
 namespace hord::cli {
 namespace {
 struct MeshArgs {
   std::string input, output, report;
   double angle = 15.0;
-  double hausdorff = -1, h_im = -1, h_mi = -1;
-  bool mm = false, no_decimate = false, quiet = false;
+  std::optional<double> hausdorff, h_im, h_mi;
+  bool mm = false, no_decimate = false, quiet = false, keep_background = false, no_verify = false, msh_binary = false;
   int threads = 0;
   int background = 0;
+  int msh_version = 41;
 };
+
+int run(const MeshArgs& a) {
+  const auto t0 = std::chrono::steady_clock::now();
+  std::unique_ptr<tbb::global_control> threads;
+  if (a.threads > 0)
+    threads = std::make_unique<tbb::global_control>(tbb::global_control::max_allowed_parallelism, static_cast<std::size_t>(a.threads));
+  auto fmt_ok = mesh_format_from_path(a.output);
+  if (!fmt_ok) return fail(fmt_ok.error());
+  auto any = read_label_image(a.input);
+  if (!any) return fail(any.error());
+  if (std::holds_alternative<Image2>(any.value()))
+    return fail(a.input + ": 2D meshing is not implemented yet (it lands with the 2D issue); no file written");
+  const Image3& im = std::get<Image3>(any.value());
+  MeshOptions o;
+  o.angle = a.angle;
+  o.h_im = a.hausdorff ? *a.hausdorff : a.h_im.value_or(1.0);
+  o.h_mi = a.hausdorff ? *a.hausdorff : a.h_mi.value_or(1.0);
+  o.mm = a.mm;
+  o.decimate = !a.no_decimate;
+  o.background = static_cast<Label>(a.background);
+  o.keep_background = a.keep_background;
+  o.verify = !a.no_verify;
+  Progress progress(!a.quiet);
+  o.progress = [&](const std::string& s, double f) { progress.update(s, f); };
+  auto r = make_mesh(im, o);
+  progress.finish();
+  if (!r) return fail(a.input + ": " + r.error());
+  MeshWriteOptions wo;
+  wo.msh_version = a.msh_version;
+  wo.msh_binary = a.msh_binary;
+  wo.outside_label = a.background;
+  const auto tw = std::chrono::steady_clock::now();
+  auto w = write_mesh(r->mesh, a.output, wo);
+  if (!w) return fail(w.error());
+  r->seconds.emplace_back("write", std::chrono::duration<double>(std::chrono::steady_clock::now() - tw).count());
+  const double total = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+
+  const auto& s = r->octree;
+  std::cout << fmt::format("octree: {} leaves ({} with two materials), {} rounds; leaves per level: {}\n", s.leaves,
+                           s.two_material_leaves, s.rounds, fmt::join(s.leaves_per_level, " "));
+  std::cout << fmt::format("surface: {} triangles\n", r->surface_triangles);
+  std::cout << fmt::format("filled: {} tetrahedra, {} points{}\n", r->filled_tets, r->filled_points,
+                           o.decimate ? " (decimation is not implemented yet: output = filled mesh)" : "");
+  std::cout << fmt::format("output: {} tetrahedra, {} points -> {}\n", r->mesh.cells.size(), r->mesh.points.size(), a.output);
+  std::cout << "tetrahedra per material:";
+  int shown = 0;
+  for (const auto& [l, n] : r->tets_per_material) {
+    if (shown++ == 12) {
+      std::cout << " ...";
+      break;
+    }
+    std::cout << fmt::format(" {}:{}", l, n);
+  }
+  std::cout << "\n";
+  if (r->verification) {
+    const auto& v = *r->verification;
+    std::cout << fmt::format("quality: dihedral min {:.3f}°, max {:.3f}° (bound {:g}°)\n", v.quality.min_angle,
+                             v.quality.max_angle, o.angle);
+    std::cout << fmt::format("fidelity: h(M,I) <= {:.4f}, h(I,M) <= {:.4f} voxels (bounds {:g}, {:g}{})\n",
+                             v.fidelity.worst_mesh_to_image.hi, v.fidelity.worst_image_to_mesh.hi, o.h_mi, o.h_im,
+                             o.mm ? " mm" : "");
+    std::cout << fmt::format("validity: {}; topology: {}\n", v.validity.valid() ? "valid" : "INVALID",
+                             v.topology_mismatches.empty() ? "all invariants match the image" : fmt::format("{} mismatches", v.topology_mismatches.size()));
+  }
+  std::cout << "time:";
+  for (const auto& [st, t] : r->seconds) std::cout << fmt::format(" {} {:.2f}s", st, t);
+  std::cout << fmt::format(" (total {:.2f}s, peak memory {:.0f} MB)\n", total, static_cast<double>(r->peak_rss_kb) / 1024.0);
+  if (!a.report.empty()) {
+    auto j = to_json(*r, o);
+    j["seconds_total"] = total;
+    j["input"] = a.input;
+    j["output"]["file"] = a.output;
+    auto wr = write_json(a.report, j);
+    if (!wr) return fail(wr.error());
+  }
+  if (r->verification && !r->verification->passed()) {
+    std::cerr << "hord: mesh: the result does not meet every guarantee (see above); this is a bug, please report it\n";
+    return kExitCheckFailed;
+  }
+  return kExitOk;
+}
 
 Register reg([](CLI::App& app, Context& ctx) {
   auto args = std::make_shared<MeshArgs>();
   auto* c = app.add_subcommand("mesh", "Mesh a label image with tetrahedra (3D) or triangles (2D)");
   c->add_option("INPUT", args->input, "label image")->required();
   c->add_option("-o,--output", args->output, "output mesh (.vtu .msh .mesh .inp .stl .obj .ply)")->required();
-  c->add_option("--angle", args->angle, "minimum dihedral (3D) or planar (2D) angle bound, degrees");
-  auto* h = c->add_option("--hausdorff", args->hausdorff, "two-sided Hausdorff bound, both directions");
+  c->add_option("--angle", args->angle, "minimum dihedral angle bound, degrees (default 15, at most 35.26)");
+  auto* h = c->add_option("--hausdorff", args->hausdorff, "two-sided Hausdorff bound, both directions (default 1 voxel)");
   c->add_option("--h-im", args->h_im, "bound on h(image, mesh)")->excludes(h);
   c->add_option("--h-mi", args->h_mi, "bound on h(mesh, image)")->excludes(h);
   c->add_flag("--mm", args->mm, "distances in world units instead of voxels");
   c->add_flag("--no-decimate", args->no_decimate, "keep the filled octree mesh");
   c->add_option("--threads", args->threads, "worker threads (0: all cores)");
   c->add_option("--background", args->background, "background label (not meshed)");
+  c->add_flag("--keep-background", args->keep_background, "also mesh the background, labelled");
   c->add_option("--report", args->report, "write a JSON report");
+  c->add_flag("--no-verify", args->no_verify, "skip the final hord check of the result");
+  c->add_option("--msh-version", args->msh_version, "Gmsh format: 41 or 22")->check(CLI::IsMember({22, 41}));
+  c->add_flag("--msh-binary", args->msh_binary, "binary Gmsh file");
   c->add_flag("-q,--quiet", args->quiet, "no progress output");
-  c->callback([args, &ctx] { ctx.result = fail("mesh: not implemented yet (meshing lands with the octree, fill and decimation issues); no file written"); });
+  c->callback([args, &ctx] { ctx.result = run(*args); });
 });
 }  // namespace
 }  // namespace hord::cli

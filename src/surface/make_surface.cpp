@@ -8,8 +8,7 @@
 
 namespace hord {
 
-namespace {
-OctreeSummary summarise(const surface::Refined& rf) {
+OctreeSummary summarise_octree(const surface::Refined& rf) {
   OctreeSummary s;
   s.rounds = rf.stats.rounds;
   s.leaves = static_cast<std::int64_t>(rf.tree.size());
@@ -29,7 +28,6 @@ OctreeSummary summarise(const surface::Refined& rf) {
   for (int a = 0; a < 3; ++a) s.root_origin[static_cast<std::size_t>(a)] = rf.rooted.origin[a];
   return s;
 }
-}  // namespace
 
 Result<SurfaceResult> make_surface(const Image3& image, const SurfaceOptions& opt) {
   return catch_failure("surface", [&]() -> Result<SurfaceResult> {
@@ -43,7 +41,7 @@ Result<SurfaceResult> make_surface(const Image3& image, const SurfaceOptions& op
     ro.progress = opt.progress;
     const surface::Refined rf = surface::refine(iso, ro);
     SurfaceResult out;
-    out.octree = summarise(rf);
+    out.octree = summarise_octree(rf);
     out.seconds = rf.stats.seconds;
     const auto& S = rf.surface;
     out.surface.points.resize(S.points.size());

@@ -1,0 +1,48 @@
+// `hord mesh`: refine (HORD §3.1) -> fill (§3.2) -> decimate (§3.3).
+#pragma once
+#include <cstdint>
+#include <functional>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "hord/check.hpp"
+#include "hord/error.hpp"
+#include "hord/image.hpp"
+#include "hord/mesh.hpp"
+#include "hord/surface.hpp"
+
+namespace hord {
+
+// The smallest dihedral angle any tetrahedron of the fill can have (a theorem
+// of the stencils, enumerated in tests): cones from a leaf centre over the fan
+// of a minimal face from its centre, or of a sub-face from its centre.
+inline constexpr double kFillDihedralBound = 35.264389682754654;  // arctan(1/sqrt(2)), degrees
+
+struct MeshOptions {
+  double angle = 19.47;           // required minimum dihedral angle, degrees (<= kFillDihedralBound)
+  double h_im = 1.0, h_mi = 1.0;  // Hausdorff bounds
+  bool mm = false;                // bounds in world units
+  bool decimate = true;
+  Label background = 0;
+  bool keep_background = false;   // also output the background cells (labelled)
+  bool verify = true;             // run hord check on the result and report it
+  std::function<void(const std::string& stage, double fraction)> progress;
+};
+
+struct MeshResult {
+  Mesh<3> mesh;                   // world coordinates, positively oriented
+  OctreeSummary octree;
+  std::int64_t surface_triangles = 0;
+  std::int64_t filled_tets = 0, filled_points = 0;  // before decimation
+  std::vector<std::pair<std::int32_t, std::int64_t>> tets_per_material;
+  std::vector<std::pair<std::string, double>> seconds;
+  std::optional<CheckReport> verification;  // with verify
+  std::int64_t peak_rss_kb = 0;
+};
+
+Result<MeshResult> make_mesh(const Image3& image, const MeshOptions& options);
+
+nlohmann::json to_json(const MeshResult& result, const MeshOptions& options);
+
+}  // namespace hord

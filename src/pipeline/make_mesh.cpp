@@ -1,0 +1,100 @@
+#include <fmt/format.h>
+
+#include <chrono>
+#include <map>
+
+#include "fill/fill.hpp"
+#include "hord/iso_grid.hpp"
+#include "hord/mesher.hpp"
+#include "surface/refine.hpp"
+#include "util/peak_memory.hpp"
+
+namespace hord {
+
+namespace {
+double now() { return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count(); }
+}  // namespace
+
+OctreeSummary summarise_octree(const surface::Refined& rf);  // make_surface.cpp
+
+Result<MeshResult> make_mesh(const Image3& image, const MeshOptions& opt) {
+  return catch_failure("mesh", [&]() -> Result<MeshResult> {
+    if (opt.h_im < 0 || opt.h_mi < 0) return Error{"mesh: Hausdorff bounds must be >= 0"};
+    if (opt.angle > kFillDihedralBound + 1e-9)
+      return Error{fmt::format("mesh: --angle {:g} is above the guaranteed bound {:.2f}° of the fill stencils", opt.angle,
+                               kFillDihedralBound)};
+    MeshResult out;
+    double t = now();
+    const IsoGrid<3> iso = make_iso_grid(image);
+    surface::RefineOptions ro;
+    const double unit = opt.mm ? iso.cell : 1.0;
+    ro.h_im = opt.h_im / unit;
+    ro.h_mi = opt.h_mi / unit;
+    ro.background = opt.background;
+    ro.progress = opt.progress;
+    const surface::Refined rf = surface::refine(iso, ro);
+    out.octree = summarise_octree(rf);
+    out.surface_triangles = static_cast<std::int64_t>(rf.surface.tris.size());
+    out.seconds.emplace_back("refine", now() - t);
+    t = now();
+    if (opt.progress) opt.progress("fill", 0.0);
+    const fill::LatticeTets lt = fill::fill_octree(rf.tree, rf.analysis, opt.background, opt.keep_background);
+    out.filled_tets = static_cast<std::int64_t>(lt.tets.size());
+    out.filled_points = static_cast<std::int64_t>(lt.points.size());
+    out.seconds.emplace_back("fill", now() - t);
+    if (opt.decimate) {
+      // Decimation lands with its own issue; until then the filled mesh is the output.
+    }
+    t = now();
+    Mesh<3>& m = out.mesh;
+    m.frame = image.frame;
+    m.points.resize(lt.points.size());
+    for (std::size_t i = 0; i < lt.points.size(); ++i) m.points[i] = iso.u_to_world(rf.rooted.to_u(lt.points[i]));
+    m.cells = lt.tets;
+    m.labels.assign(lt.labels.begin(), lt.labels.end());
+    // A mirrored frame turns positive lattice orientation into negative world orientation.
+    const auto& D = image.frame.direction;
+    const double det = D[0] * (D[4] * D[8] - D[5] * D[7]) - D[1] * (D[3] * D[8] - D[5] * D[6]) + D[2] * (D[3] * D[7] - D[4] * D[6]);
+    if (det < 0)
+      for (auto& c : m.cells) std::swap(c[2], c[3]);
+    std::map<std::int32_t, std::int64_t> per;
+    for (auto l : m.labels) ++per[l];
+    out.tets_per_material.assign(per.begin(), per.end());
+    out.seconds.emplace_back("output", now() - t);
+    if (opt.verify) {
+      t = now();
+      if (opt.progress) opt.progress("verify", 0.0);
+      CheckOptions co;
+      co.angle = opt.angle;
+      co.h_im = opt.h_im;
+      co.h_mi = opt.h_mi;
+      co.mm = opt.mm;
+      co.background = opt.background;
+      out.verification = check_mesh(image, m, co);
+      out.seconds.emplace_back("verify", now() - t);
+    }
+    out.peak_rss_kb = peak_rss_kb();
+    return out;
+  });
+}
+
+nlohmann::json to_json(const MeshResult& r, const MeshOptions& o) {
+  nlohmann::json j;
+  j["options"] = {{"angle", o.angle}, {"h_im", o.h_im}, {"h_mi", o.h_mi}, {"mm", o.mm}, {"decimate", o.decimate},
+                  {"background", o.background}};
+  const auto& s = r.octree;
+  j["octree"] = {{"leaves", s.leaves}, {"rounds", s.rounds}, {"root_level", s.root_level},
+                 {"leaves_per_level", s.leaves_per_level}, {"two_material_leaves", s.two_material_leaves}};
+  j["surface_triangles"] = r.surface_triangles;
+  j["filled"] = {{"tetrahedra", r.filled_tets}, {"points", r.filled_points}};
+  j["output"] = {{"tetrahedra", r.mesh.cells.size()}, {"points", r.mesh.points.size()}};
+  nlohmann::json per = nlohmann::json::object();
+  for (const auto& [l, n] : r.tets_per_material) per[std::to_string(l)] = n;
+  j["tetrahedra_per_material"] = per;
+  for (const auto& [st, t] : r.seconds) j["seconds"][st] = t;
+  j["peak_rss_kb"] = r.peak_rss_kb;
+  if (r.verification) j["verification"] = to_json(*r.verification);
+  return j;
+}
+
+}  // namespace hord
