@@ -82,12 +82,23 @@ TEST(Cli, BadInputIsOneLineExitTwo) {
   EXPECT_FALSE(std::filesystem::exists(tmp_path("x.nii")));
 }
 
-TEST(Cli, MeshIsNotFaked) {
+TEST(Cli, MeshThenCheck) {
   const auto img = tmp_path("ball.nii.gz");
-  ASSERT_EQ(run(kCli, "phantom ball --size 12 -o " + img).code, 0);
-  const auto out = tmp_path("ball.vtu");
-  const auto r = run(kCli, "mesh " + img + " -o " + out + " --angle 15 --hausdorff 1");
+  ASSERT_EQ(run(kCli, "phantom ball --size 16 -o " + img).code, 0);
+  const auto out = tmp_path("ball.msh");
+  auto r = run(kCli, "mesh " + img + " -o " + out + " --angle 15 --hausdorff 1 -q --report " + tmp_path("rep.json"));
+  EXPECT_EQ(r.code, 0) << r.out << r.err;
+  EXPECT_TRUE(std::filesystem::exists(out));
+  EXPECT_TRUE(std::filesystem::exists(tmp_path("rep.json")));
+  r = run(kCli, "check " + img + " " + out + " --angle 15 --hausdorff 1 -q");
+  EXPECT_EQ(r.code, 0) << r.out << r.err;
+  // Bad input: no output file, exit 2, one line.
+  const auto out2 = tmp_path("none.vtu");
+  r = run(kCli, "mesh " + tmp_path("missing.nii.gz") + " -o " + out2 + " -q");
   EXPECT_EQ(r.code, 2);
-  EXPECT_NE(r.err.find("not implemented"), std::string::npos);
-  EXPECT_FALSE(std::filesystem::exists(out));
+  EXPECT_TRUE(one_line(r.err)) << r.err;
+  EXPECT_FALSE(std::filesystem::exists(out2));
+  r = run(kCli, "mesh " + img + " -o " + out2 + " --angle 40 -q");
+  EXPECT_EQ(r.code, 2);
+  EXPECT_FALSE(std::filesystem::exists(out2));
 }
