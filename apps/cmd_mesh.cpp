@@ -65,8 +65,14 @@ int run(const MeshArgs& a) {
   std::cout << fmt::format("octree: {} leaves ({} with two materials), {} rounds; leaves per level: {}\n", s.leaves,
                            s.two_material_leaves, s.rounds, fmt::join(s.leaves_per_level, " "));
   std::cout << fmt::format("surface: {} triangles\n", r->surface_triangles);
-  std::cout << fmt::format("filled: {} tetrahedra, {} points{}\n", r->filled_tets, r->filled_points,
-                           o.decimate ? " (decimation is not implemented yet: output = filled mesh)" : "");
+  std::cout << fmt::format("filled: {} tetrahedra, {} points\n", r->filled_tets, r->filled_points);
+  if (o.decimate) {
+    const auto& d = r->decimation;
+    std::cout << fmt::format("decimation: {} of {} collapses accepted in {} passes (rejected: stratum {}, link {}, quality {}, "
+                             "h(M,I) {}, h(I,M) {}, single manifold {}, embedding {})\n",
+                             d.accepted, d.attempts, d.passes, d.rejected_stratum, d.rejected_link, d.rejected_quality,
+                             d.rejected_mesh_to_image, d.rejected_image_to_mesh, d.rejected_manifold, d.rejected_embedding);
+  }
   std::cout << fmt::format("output: {} tetrahedra, {} points -> {}\n", r->mesh.cells.size(), r->mesh.points.size(), a.output);
   std::cout << "tetrahedra per material:";
   int shown = 0;

@@ -35,6 +35,11 @@ struct MeshResult {
   OctreeSummary octree;
   std::int64_t surface_triangles = 0;
   std::int64_t filled_tets = 0, filled_points = 0;  // before decimation
+  struct Decimation {
+    std::int64_t attempts = 0, accepted = 0, rejected_stratum = 0, rejected_link = 0, rejected_quality = 0,
+                 rejected_mesh_to_image = 0, rejected_image_to_mesh = 0, rejected_manifold = 0, rejected_embedding = 0;
+    int passes = 0;
+  } decimation;
   std::vector<std::pair<std::int32_t, std::int64_t>> tets_per_material;
   std::vector<std::pair<std::string, double>> seconds;
   std::optional<CheckReport> verification;  // with verify

@@ -470,57 +470,49 @@ DirectedDistance directed(const std::vector<Piece>& sources, const Targets& targ
 }
 
 
+// Is max over the piece of the distance to the targets certainly <= bound?
+// Refines the piece down to radius tol/2; a piece that cannot be certified by
+// then counts as violating.
+template <int D, class Piece, class Targets>
+bool certify_piece(const Piece& piece, const Targets& targets, double bound, double tol,
+                   std::vector<std::pair<Piece, int>>& stack) {
+  if (targets.bvh.nodes.empty()) return false;
+  stack.clear();
+  stack.emplace_back(piece, 0);
+  while (!stack.empty()) {
+    auto [p, depth] = stack.back();
+    stack.pop_back();
+    const P<D> m = p.centre();
+    const double rad = radius<D>(p.c, m);
+    const auto [d2, id] = targets.nearest(m);
+    const double d = std::sqrt(d2);
+    if (d > bound) return false;  // a point of the piece is certainly too far
+    double u = std::min(targets.upper(p.c, id), d + rad);
+    if (u > bound) {
+      for (const auto& c : p.c) {
+        const auto [cd2, cid] = targets.nearest(c);
+        if (std::sqrt(cd2) > bound) return false;
+        u = std::min(u, targets.upper(p.c, cid));
+      }
+    }
+    if (u <= bound) continue;
+    if (rad <= 0.5 * tol || depth >= kMaxDepth) return false;
+    p.split([&](const Piece& q) { stack.emplace_back(q, depth + 1); });
+  }
+  return true;
+}
+
 // Decides for every source piece whether max over it of the distance to the
-// targets is certainly <= bound (refining up to `tol` of slack, which counts
-// against the piece: a piece whose upper bound stays above `bound` is reported).
-// Returns one flag per source: 1 = violates (or cannot be certified).
+// targets is certainly <= bound (see certify_piece). Returns one flag per
+// source: 1 = violates (or cannot be certified).
 template <int D, class Piece, class Targets>
 std::vector<char> violations(const std::vector<Piece>& sources, const Targets& targets, double bound, double tol) {
   std::vector<char> bad(sources.size(), 0);
   if (sources.empty()) return bad;
-  if (targets.bvh.nodes.empty()) {
-    std::fill(bad.begin(), bad.end(), 1);
-    return bad;
-  }
   tbb::parallel_for(tbb::blocked_range<std::size_t>(0, sources.size(), 64), [&](const auto& r) {
     std::vector<std::pair<Piece, int>> stack;
-    for (std::size_t i = r.begin(); i != r.end(); ++i) {
-      stack.clear();
-      stack.emplace_back(sources[i], 0);
-      while (!stack.empty()) {
-        auto [p, depth] = stack.back();
-        stack.pop_back();
-        const P<D> m = p.centre();
-        const double rad = radius<D>(p.c, m);
-        const auto [d2, id] = targets.nearest(m);
-        const double d = std::sqrt(d2);
-        if (d > bound) {  // a point of the piece is certainly too far
-          bad[i] = 1;
-          break;
-        }
-        double u = std::min(targets.upper(p.c, id), d + rad);
-        if (u > bound) {
-          for (const auto& c : p.c) {
-            const auto [cd2, cid] = targets.nearest(c);
-            if (std::sqrt(cd2) > bound) {
-              u = std::numeric_limits<double>::infinity();
-              break;
-            }
-            u = std::min(u, targets.upper(p.c, cid));
-          }
-          if (std::isinf(u)) {
-            bad[i] = 1;
-            break;
-          }
-        }
-        if (u <= bound) continue;
-        if (rad <= 0.5 * tol || depth >= kMaxDepth) {
-          bad[i] = 1;
-          break;
-        }
-        p.split([&](const Piece& q) { stack.emplace_back(q, depth + 1); });
-      }
-    }
+    for (std::size_t i = r.begin(); i != r.end(); ++i)
+      bad[i] = !certify_piece<D>(sources[i], targets, bound, tol, stack);
   });
   return bad;
 }

@@ -12,6 +12,7 @@
 #include <limits>
 
 #include "geometry/bvh.hpp"
+#include "geometry/intersect.hpp"
 #include "geometry/predicates.hpp"
 
 namespace hord::detail {
@@ -51,68 +52,6 @@ int side(const MeshGeometry<D>& g, const std::array<std::int32_t, D>& f, std::in
     return geom::orient3d(iat(f[0]), iat(f[1]), iat(f[2]), iat(apex));
   else
     return geom::orient2d(iat(f[0]), iat(f[1]), iat(apex));
-}
-
-// ------------------------------------------------------------ intersections
-
-// Closed segment pq against closed triangle abc (3D), exact.
-bool segment_triangle(const geom::I3& p, const geom::I3& q, const geom::I3& a, const geom::I3& b, const geom::I3& c);
-
-int dominant_axis(const geom::I3& a, const geom::I3& b, const geom::I3& c) {
-  const geom::i128 ux = b[0] - a[0], uy = b[1] - a[1], uz = b[2] - a[2];
-  const geom::i128 vx = c[0] - a[0], vy = c[1] - a[1], vz = c[2] - a[2];
-  geom::i128 n[3] = {uy * vz - uz * vy, uz * vx - ux * vz, ux * vy - uy * vx};
-  for (auto& x : n) x = x < 0 ? -x : x;
-  return (n[0] >= n[1] && n[0] >= n[2]) ? 0 : (n[1] >= n[2] ? 1 : 2);
-}
-
-geom::I2 drop(const geom::I3& p, int axis) { return {p[(axis + 1) % 3], p[(axis + 2) % 3]}; }
-
-bool segments_2d(const geom::I2& p, const geom::I2& q, const geom::I2& a, const geom::I2& b) {
-  const int d1 = geom::orient2d(p, q, a), d2 = geom::orient2d(p, q, b);
-  const int d3 = geom::orient2d(a, b, p), d4 = geom::orient2d(a, b, q);
-  if (d1 * d2 < 0 && d3 * d4 < 0) return true;
-  auto on = [](const geom::I2& x, const geom::I2& y, const geom::I2& z) {  // z on closed segment xy, given collinear
-    return std::min(x[0], y[0]) <= z[0] && z[0] <= std::max(x[0], y[0]) && std::min(x[1], y[1]) <= z[1] &&
-           z[1] <= std::max(x[1], y[1]);
-  };
-  if (d1 == 0 && on(p, q, a)) return true;
-  if (d2 == 0 && on(p, q, b)) return true;
-  if (d3 == 0 && on(a, b, p)) return true;
-  if (d4 == 0 && on(a, b, q)) return true;
-  return false;
-}
-
-bool point_in_triangle_2d(const geom::I2& p, const geom::I2& a, const geom::I2& b, const geom::I2& c) {
-  const int s1 = geom::orient2d(a, b, p), s2 = geom::orient2d(b, c, p), s3 = geom::orient2d(c, a, p);
-  const bool neg = s1 < 0 || s2 < 0 || s3 < 0, pos = s1 > 0 || s2 > 0 || s3 > 0;
-  return !(neg && pos);
-}
-
-bool segment_triangle(const geom::I3& p, const geom::I3& q, const geom::I3& a, const geom::I3& b, const geom::I3& c) {
-  const int sp = geom::orient3d(a, b, c, p), sq = geom::orient3d(a, b, c, q);
-  if (sp * sq > 0) return false;
-  if (sp == 0 && sq == 0) {
-    const int ax = dominant_axis(a, b, c);
-    const auto A = drop(a, ax), B = drop(b, ax), C = drop(c, ax), Pp = drop(p, ax), Q = drop(q, ax);
-    return point_in_triangle_2d(Pp, A, B, C) || segments_2d(Pp, Q, A, B) || segments_2d(Pp, Q, B, C) ||
-           segments_2d(Pp, Q, C, A);
-  }
-  const int s1 = geom::orient3d(p, q, a, b), s2 = geom::orient3d(p, q, b, c), s3 = geom::orient3d(p, q, c, a);
-  const bool neg = s1 < 0 || s2 < 0 || s3 < 0, pos = s1 > 0 || s2 > 0 || s3 > 0;
-  return !(neg && pos);
-}
-
-bool triangles_intersect(const std::array<geom::I3, 3>& t, const std::array<geom::I3, 3>& s) {
-  for (int i = 0; i < 3; ++i) {
-    if (segment_triangle(t[i], t[(i + 1) % 3], s[0], s[1], s[2])) return true;
-    if (segment_triangle(s[i], s[(i + 1) % 3], t[0], t[1], t[2])) return true;
-  }
-  return false;
-}
-
-bool segments_intersect(const std::array<geom::I2, 2>& t, const std::array<geom::I2, 2>& s) {
-  return segments_2d(t[0], t[1], s[0], s[1]);
 }
 
 // Strictly inside the cell, by orientation signs (double; q is not a lattice point).
@@ -414,14 +353,14 @@ ValidityReport mesh_validity(const MeshGeometry<D>& g, std::int32_t background, 
             t[k] = g.iu[static_cast<std::size_t>(fv[i][k])];
             s[k] = g.iu[static_cast<std::size_t>(fv[static_cast<std::size_t>(j)][k])];
           }
-          x = triangles_intersect(t, s);
+          x = geom::triangles_intersect(t, s);
         } else {
           std::array<geom::I2, 2> t, s;
           for (int k = 0; k < 2; ++k) {
             t[k] = g.iu[static_cast<std::size_t>(fv[i][k])];
             s[k] = g.iu[static_cast<std::size_t>(fv[static_cast<std::size_t>(j)][k])];
           }
-          x = segments_intersect(t, s);
+          x = geom::segments_intersect(t, s);
         }
         if (x) {
           ++hits;

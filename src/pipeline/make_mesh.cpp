@@ -3,6 +3,8 @@
 #include <chrono>
 #include <map>
 
+#include "check/boundary_elements.hpp"
+#include "decimate/decimate.hpp"
 #include "fill/fill.hpp"
 #include "hord/iso_grid.hpp"
 #include "hord/mesher.hpp"
@@ -38,12 +40,26 @@ Result<MeshResult> make_mesh(const Image3& image, const MeshOptions& opt) {
     out.seconds.emplace_back("refine", now() - t);
     t = now();
     if (opt.progress) opt.progress("fill", 0.0);
-    const fill::LatticeTets lt = fill::fill_octree(rf.tree, rf.analysis, opt.background, opt.keep_background);
+    fill::LatticeTets lt = fill::fill_octree(rf.tree, rf.analysis, opt.background, opt.keep_background);
     out.filled_tets = static_cast<std::int64_t>(lt.tets.size());
     out.filled_points = static_cast<std::int64_t>(lt.points.size());
     out.seconds.emplace_back("fill", now() - t);
     if (opt.decimate) {
-      // Decimation lands with its own issue; until then the filled mesh is the output.
+      t = now();
+      if (opt.progress) opt.progress("decimate", 0.0);
+      const auto lab = detail::grid_labels(iso);
+      const auto faces = detail::image_faces(iso, lab, opt.background);
+      decimate::Input di{&iso, &rf.rooted, &rf.tree, &faces};
+      decimate::Options dop;
+      dop.angle = opt.angle;
+      dop.h_im = ro.h_im;
+      dop.h_mi = ro.h_mi;
+      dop.background = opt.background;
+      if (opt.progress) dop.progress = [&](double f) { opt.progress("decimate", f); };
+      const decimate::Stats ds = decimate::decimate(lt, di, dop);
+      out.decimation = {ds.attempts, ds.accepted, ds.rejected_stratum, ds.rejected_link, ds.rejected_quality,
+                        ds.rejected_mesh_to_image, ds.rejected_image_to_mesh, ds.rejected_manifold, ds.rejected_embedding, ds.passes};
+      out.seconds.emplace_back("decimate", now() - t);
     }
     t = now();
     Mesh<3>& m = out.mesh;
@@ -86,6 +102,13 @@ nlohmann::json to_json(const MeshResult& r, const MeshOptions& o) {
   j["octree"] = {{"leaves", s.leaves}, {"rounds", s.rounds}, {"root_level", s.root_level},
                  {"leaves_per_level", s.leaves_per_level}, {"two_material_leaves", s.two_material_leaves}};
   j["surface_triangles"] = r.surface_triangles;
+  if (o.decimate) {
+    const auto& d = r.decimation;
+    j["decimation"] = {{"passes", d.passes}, {"attempts", d.attempts}, {"accepted", d.accepted},
+                       {"rejected", {{"stratum", d.rejected_stratum}, {"link", d.rejected_link}, {"quality", d.rejected_quality},
+                                     {"mesh_to_image", d.rejected_mesh_to_image}, {"image_to_mesh", d.rejected_image_to_mesh},
+                                     {"single_manifold", d.rejected_manifold}, {"embedding", d.rejected_embedding}}}};
+  }
   j["filled"] = {{"tetrahedra", r.filled_tets}, {"points", r.filled_points}};
   j["output"] = {{"tetrahedra", r.mesh.cells.size()}, {"points", r.mesh.points.size()}};
   nlohmann::json per = nlohmann::json::object();

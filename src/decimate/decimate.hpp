@@ -1,0 +1,54 @@
+// HORD §3.3: decimation by half-edge collapse a -> b (coordinates stay on the
+// lattice, every predicate stays exact). A collapse is accepted only if
+//  1. quality: no new tetrahedron is inverted, degenerate, or has a dihedral
+//     angle below the bound;
+//  2. fidelity, per material L: every moved boundary triangle of L stays within
+//     h(M,I) of L's voxel faces, and every voxel face of L whose witnesses (the
+//     triangles certifying it within h(I,M)) were destroyed is certified again
+//     by the remaining and the new triangles;
+//  3. topology: a boundary vertex moves only inside its stratum (an A|B vertex
+//     along an A|B edge, a junction vertex along its junction curve, corners of
+//     four or more materials never), the link condition holds on the
+//     tetrahedral complex and on every interface complex and junction curve
+//     through the edge, and the image's stratum inside the union of the two
+//     vertices' octree leaves is one disk (one arc for a junction curve).
+// Shortest edges first, repeated until no collapse is accepted. Sequential, so
+// the result does not depend on the thread count.
+#pragma once
+#include <cstdint>
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "check/boundary_elements.hpp"
+#include "fill/fill.hpp"
+#include "octree/rooted_grid.hpp"
+
+namespace hord::decimate {
+
+struct Options {
+  double angle = 15.0;            // degrees
+  double h_im = 1.0, h_mi = 1.0;  // iso voxels
+  Label background = 0;
+  bool single_manifold = true;    // the leaf-union condition (the paper's)
+  std::function<void(double)> progress;
+};
+
+struct Stats {
+  std::int64_t attempts = 0, accepted = 0;
+  std::int64_t rejected_stratum = 0, rejected_link = 0, rejected_quality = 0, rejected_mesh_to_image = 0,
+               rejected_image_to_mesh = 0, rejected_manifold = 0, rejected_embedding = 0;
+  int passes = 0;
+};
+
+struct Input {
+  const IsoGrid<3>* grid = nullptr;
+  const octree::RootedGrid<3>* rooted = nullptr;
+  const octree::LinearTree<3>* tree = nullptr;
+  const std::vector<detail::ImageFace<3>>* faces = nullptr;  // all voxel faces between labels
+};
+
+// Decimates `mesh` in place (compacted on return).
+Stats decimate(fill::LatticeTets& mesh, const Input& input, const Options& options);
+
+}  // namespace hord::decimate
