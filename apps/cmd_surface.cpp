@@ -75,9 +75,10 @@ Register reg([](CLI::App& app, Context& ctx) {
     const double total = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     std::cout << fmt::format("octree: {} leaves ({} with two materials), root 2^{}, {} rounds; leaves per level: {}\n",
                              s.leaves, s.two_material_leaves, s.root_level, s.rounds, fmt::join(s.leaves_per_level, " "));
-    std::cout << fmt::format("splits: materials {}, manifold {}, interface {}, edges {}, faces {}, cycle {}, fidelity {}, balance {}\n",
-                             s.split_materials, s.split_manifold, s.split_interface, s.split_edges, s.split_faces,
-                             s.split_cycle, s.split_fidelity, s.split_balance);
+    std::cout << fmt::format("splits: materials {}, manifold {}, local topology {}, faces {}, cycle {}, fidelity {}, "
+                             "global topology {}, balance {}\n",
+                             s.split_materials, s.split_manifold, s.split_interface, s.split_faces, s.split_cycle,
+                             s.split_fidelity, s.split_verification, s.split_balance);
     std::cout << fmt::format("surface: {} triangles, {} points -> {}\n", r->surface.facets.size(), r->surface.points.size(), a->output);
     std::cout << "time:";
     for (const auto& [st, t] : r->seconds) std::cout << fmt::format(" {} {:.2f}s", st, t);

@@ -15,6 +15,9 @@
 #include "geometry/intersect.hpp"
 #include "geometry/predicates.hpp"
 #include "surface/disk_test.hpp"
+#include "hord/topology.hpp"
+#include <cstdio>
+#include <cstdlib>
 #include <unordered_set>
 
 namespace hord::decimate {
@@ -478,13 +481,23 @@ struct Decimator {
   bool outer_clash(const TriKey& t, std::int32_t dying) const {
     bool clash = false;
     auto P = [&](std::int32_t v) { return i3(s.pts[static_cast<std::size_t>(v)]); };
+    L3 tlo = s.pts[static_cast<std::size_t>(t.a)], thi = tlo;
+    for (auto v : {t.b, t.c})
+      for (int k = 0; k < 3; ++k)
+        tlo[k] = std::min(tlo[k], s.pts[static_cast<std::size_t>(v)][k]), thi[k] = std::max(thi[k], s.pts[static_cast<std::size_t>(v)][k]);
     for_cells(t, [&](std::int64_t c) {
       if (clash) return;
       auto it = outer_grid.find(c);
       if (it == outer_grid.end()) return;
       for (const auto& o : it->second) {
-        if (!outer.count(o)) continue;
         if (o.a == dying || o.b == dying || o.c == dying) continue;
+        bool apart = false;  // boxes first: most candidates are far
+        for (int k = 0; k < 3 && !apart; ++k) {
+          const std::int32_t lo = std::min({s.pts[static_cast<std::size_t>(o.a)][k], s.pts[static_cast<std::size_t>(o.b)][k], s.pts[static_cast<std::size_t>(o.c)][k]});
+          const std::int32_t hi = std::max({s.pts[static_cast<std::size_t>(o.a)][k], s.pts[static_cast<std::size_t>(o.b)][k], s.pts[static_cast<std::size_t>(o.c)][k]});
+          apart = hi < tlo[k] || lo > thi[k];
+        }
+        if (apart || !outer.count(o)) continue;
         const std::array<std::int32_t, 3> tv{t.a, t.b, t.c}, ov{o.a, o.b, o.c};
         int shared = 0;
         std::int32_t sv = -1;
@@ -590,7 +603,9 @@ struct Decimator {
     s.inc.init(s.pts.size());
     for (std::size_t t = 0; t < s.tets.size(); ++t)
       for (auto v : s.tets[t]) s.inc.add(static_cast<std::size_t>(v), static_cast<std::int32_t>(t));
-    const double c = std::cos(opt.angle * std::numbers::pi / 180.0);
+    // A hair above the bound, so that a floating-point measurement of an angle
+    // accepted exactly at the bound still reads >= the bound.
+    const double c = std::cos((opt.angle + 1e-6) * std::numbers::pi / 180.0);
     quality.cos2 = c * c;
   }
 
@@ -860,18 +875,8 @@ struct Decimator {
 
   bool try_collapse(std::int32_t a, std::int32_t b) {
     ++st.attempts;
+    // Cheapest and most selective first: the quality of the tetrahedra that move.
     tets_of(s, a, ta);
-    faces_of(s, a, ta, fa);
-    const Stratum sa = classify(s, a, ta, fa);
-    if (sa.kind == kFixed || (sa.kind != kInterior && frozen[static_cast<std::size_t>(a)])) {
-      ++st.rejected_stratum;
-      return false;
-    }
-    if (sa.kind != kInterior && labels_around_edge(s, a, b, ta, fa) != sa.mats) {
-      ++st.rejected_stratum;
-      return false;
-    }
-    // Quality of the tetrahedra that move.
     for (auto t : ta) {
       const auto& c = s.tets[static_cast<std::size_t>(t)];
       if (std::find(c.begin(), c.end(), b) != c.end()) continue;
@@ -881,6 +886,16 @@ struct Decimator {
         ++st.rejected_quality;
         return false;
       }
+    }
+    faces_of(s, a, ta, fa);
+    const Stratum sa = classify(s, a, ta, fa);
+    if (sa.kind == kFixed || (sa.kind != kInterior && frozen[static_cast<std::size_t>(a)])) {
+      ++st.rejected_stratum;
+      return false;
+    }
+    if (sa.kind != kInterior && labels_around_edge(s, a, b, ta, fa) != sa.mats) {
+      ++st.rejected_stratum;
+      return false;
     }
     tets_of(s, b, tb);
     faces_of(s, b, tb, fb);
@@ -1049,7 +1064,35 @@ struct Decimator {
       for (auto l : leaves) leaves_of.add(static_cast<std::size_t>(b), l);
     }
     ++st.accepted;
+    if (debug_topology) check_topology_after(a, b, sa);
     return true;
+  }
+
+  // Debugging aid (HORD_DEBUG_TOPOLOGY=1): recompute every invariant after
+  // each collapse and report the first that changes the topology.
+  bool debug_topology = std::getenv("HORD_DEBUG_TOPOLOGY") != nullptr;
+  std::optional<TopologyInvariants> last_topology;
+  void check_topology_after(std::int32_t a, std::int32_t b, const Stratum& sa) {
+    Mesh<3> m;
+    for (const auto& p : s.pts) m.points.push_back({double(p[0]), double(p[1]), double(p[2])});
+    for (std::size_t t = 0; t < s.tets.size(); ++t)
+      if (s.alive[t]) m.cells.push_back(s.tets[t]), m.labels.push_back(s.lab[t]);
+    auto inv = mesh_topology(m, static_cast<std::int32_t>(opt.background));
+    if (last_topology) {
+      auto mism = compare_topology(*last_topology, inv);
+      if (!mism.empty()) {
+        std::fprintf(stderr, "collapse %d -> %d (kind %d, mats", a, b, int(sa.kind));
+        for (auto x : sa.mats) std::fprintf(stderr, " %d", x);
+        std::fprintf(stderr, ") changed topology: %s\n", mism[0].c_str());
+        tets_of(s, b, tb);
+        faces_of(s, b, tb, fb);
+        const Stratum sb = classify(s, b, tb, fb);
+        std::fprintf(stderr, "  b kind %d mats", int(sb.kind));
+        for (auto x : sb.mats) std::fprintf(stderr, " %d", x);
+        std::fprintf(stderr, "\n");
+      }
+    }
+    last_topology = inv;
   }
 
   std::int64_t len2(std::int32_t a, std::int32_t b) const {
@@ -1061,6 +1104,7 @@ struct Decimator {
   }
 
   void run() {
+    if (debug_topology) check_topology_after(-1, -1, Stratum{});
     setup_fidelity();
     setup_leaves();
     setup_outer();
@@ -1075,15 +1119,22 @@ struct Decimator {
       sort_unique(out);
     };
     std::vector<std::int32_t> nb;
+    // A failed collapse is retried only when the star of one of its vertices
+    // changed since: changed[v] = number of accepted collapses when v's star last changed.
+    std::vector<std::int64_t> changed(s.pts.size(), 0);
+    std::int64_t previous_pass_start = -1;
     for (st.passes = 1;; ++st.passes) {
       std::priority_queue<Item, std::vector<Item>, std::greater<Item>> heap;
       for (std::size_t v = 0; v < s.pts.size(); ++v) {
         if (dead[v]) continue;
         edges_of(static_cast<std::int32_t>(v), nb);
         for (auto w : nb)
-          if (w > static_cast<std::int32_t>(v)) heap.emplace(len2(static_cast<std::int32_t>(v), w), static_cast<std::int32_t>(v), w);
+          if (w > static_cast<std::int32_t>(v) &&
+              std::max(changed[v], changed[static_cast<std::size_t>(w)]) >= previous_pass_start)
+            heap.emplace(len2(static_cast<std::int32_t>(v), w), static_cast<std::int32_t>(v), w);
       }
       const std::int64_t before = st.accepted;
+      previous_pass_start = before;
       const std::size_t total = heap.size();
       std::size_t done = 0;
       while (!heap.empty()) {
@@ -1100,6 +1151,8 @@ struct Decimator {
         if (!ok) continue;
         dead[static_cast<std::size_t>(from)] = 1;
         edges_of(to, nb);
+        changed[static_cast<std::size_t>(to)] = st.accepted;
+        for (auto w : nb) changed[static_cast<std::size_t>(w)] = st.accepted;
         for (auto w : nb) heap.emplace(len2(to, w), std::min(to, w), std::max(to, w));
       }
       if (st.accepted == before) break;

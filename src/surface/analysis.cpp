@@ -82,10 +82,11 @@ struct FaceGeom {
   static constexpr int dir[4][2] = {{1, 0}, {0, 1}, {-1, 0}, {0, -1}};
 };
 
+// side(axis, lower end, length) -> (the side is one minimal edge, it has a midpoint vertex)
+template <class Side>
 FaceInfo analyse_face(const MinFace<3>& f, const LinearTree<3>& t, const RootedGrid<3>& g,
-                      const std::vector<LabelSet>& ls, const std::vector<MinEdge>& edges,
-                      const std::vector<EdgeInfo>& edge_info, const std::unordered_map<std::uint64_t, std::int64_t>& edge_index,
-                      std::vector<char>& split, std::atomic<std::int64_t>& reason) {
+                      const std::vector<LabelSet>& ls, Side&& side, std::vector<char>& split,
+                      std::atomic<std::int64_t>& reason) {
   FaceInfo info;
   const int a = f.axis, b = (a + 1) % 3, c = (a + 2) % 3;
   const std::int32_t s = f.size;
@@ -99,14 +100,10 @@ FaceInfo analyse_face(const MinFace<3>& f, const LinearTree<3>& t, const RootedG
     p1[c] += FaceGeom::dir[k][1] * s;
     const Point<3> lo = std::min(p0, p1);
     const int eaxis = FaceGeom::dir[k][0] != 0 ? b : c;
-    auto it = edge_index.find(element_key(eaxis, lo, s));
-    if (it != edge_index.end()) {
-      info.mid[k] = edge_info[static_cast<std::size_t>(it->second)].midpoint;
-      edge_mid[k] = {true, info.mid[k]};
-    } else {
-      info.mid[k] = true;  // split by a smaller leaf at its midpoint
-    }
-    }
+    edge_mid[k] = side(eaxis, lo, s);
+    // A side split by a smaller leaf has a vertex at its middle.
+    info.mid[k] = edge_mid[k].first ? edge_mid[k].second : true;
+  }
   auto type_at = [&](std::int32_t u, std::int32_t v) {
     Point<3> p = f.anchor;
     p[b] += u;
@@ -153,7 +150,61 @@ FaceInfo analyse_face(const MinFace<3>& f, const LinearTree<3>& t, const RootedG
   }
   const FacePartition fp = face_partition(info.mid, info.piece);
   info.runs = fp.runs;
-  if (!fp.ok) fail();
+  if (!fp.ok) {
+    fail();
+    return info;
+  }
+  // Where a material continues through the face (the same label on both
+  // sides), the coarse face must connect it the same way as the pixels do:
+  // per such label, the same components with the same Euler characteristics.
+  // (Pixels with different labels on the two sides, e.g. the treads of a
+  // staircase crossing the face, are the surface itself and may shrink.)
+  {
+    using detail::GroupedCell;
+    std::vector<Label> through;
+    std::vector<GroupedCell<4>> image_cells;
+    auto group_of = [&](Label l) {
+      auto it = std::find(through.begin(), through.end(), l);
+      if (it != through.end()) return static_cast<std::int32_t>(it - through.begin());
+      through.push_back(l);
+      return static_cast<std::int32_t>(through.size() - 1);
+    };
+    const std::int64_t n1 = s + 1;
+    for (std::int32_t v = 0; v < s; ++v)
+      for (std::int32_t u = 0; u < s; ++u) {
+        const PairType ty = type_at(u, v);
+        if (pair_below(ty) != pair_above(ty)) continue;
+        const std::int32_t gid = group_of(pair_below(ty));
+        image_cells.push_back({gid, {u + n1 * v, (u + 1) + n1 * v, (u + 1) + n1 * (v + 1), u + n1 * (v + 1)}});
+      }
+    // The coarse sectors, in half-voxel units on the face: centre (s, s).
+    const FaceFan fan = face_fan(f, info);
+    std::vector<GroupedCell<3>> coarse_cells;
+    auto local = [&](const Lattice<3>& p) {
+      return static_cast<std::int64_t>(p[b] - 2 * f.anchor[b]) + (2 * s + 1) * static_cast<std::int64_t>(p[c] - 2 * f.anchor[c]);
+    };
+    const std::size_t m = fan.ring.size();
+    bool unknown = false;
+    for (std::size_t k = 0; k < m; ++k) {
+      const PairType ty = fan.sector[k];
+      if (pair_below(ty) != pair_above(ty)) continue;
+      const Label l = pair_below(ty);
+      if (std::find(through.begin(), through.end(), l) == through.end()) unknown = true;
+      coarse_cells.push_back({group_of(l), {local(fan.centre), local(fan.ring[k]), local(fan.ring[(k + 1) % m])}});
+    }
+    const auto groups = static_cast<std::int32_t>(through.size());
+    if (unknown) {
+      fail();
+      return info;
+    }
+    const auto ii = detail::complex_invariants<4>(std::move(image_cells), groups);
+    const auto ci = detail::complex_invariants<3>(std::move(coarse_cells), groups);
+    for (std::int32_t g2 = 0; g2 < groups; ++g2)
+      if (!(ii[static_cast<std::size_t>(g2)] == ci[static_cast<std::size_t>(g2)])) {
+        fail();
+        return info;
+      }
+  }
   return info;
 }
 
@@ -434,23 +485,116 @@ std::vector<SectorEdge> sector_edges(const std::vector<Sector>& sec, bool* close
   return out;
 }
 
+namespace {
+void append_sectors(const MinFace<3>& f, const FaceInfo& info, std::size_t leaf, std::vector<Sector>& out) {
+  const bool above = f.above == static_cast<std::int64_t>(leaf);  // the leaf is on the face's positive side
+  const FaceFan fan = face_fan(f, info);
+  const std::size_t m = fan.ring.size();
+  for (std::size_t k = 0; k < m; ++k) {
+    const PairType ty = fan.sector[k];
+    const Label mine = above ? pair_above(ty) : pair_below(ty);
+    const Label other = above ? pair_below(ty) : pair_above(ty);
+    out.push_back({fan.centre, fan.ring[k], fan.ring[(k + 1) % m], mine, other});
+  }
+}
+}  // namespace
+
 std::vector<Sector> leaf_sectors(const LinearTree<3>& t, const Analysis& an, std::size_t leaf) {
   (void)t;
   std::vector<Sector> out;
   for (std::int64_t j = an.leaf_face_offsets[leaf]; j < an.leaf_face_offsets[leaf + 1]; ++j) {
     const std::size_t fi = static_cast<std::size_t>(an.leaf_faces[static_cast<std::size_t>(j)]);
-    const auto& f = an.faces[fi];
-    const bool above = f.above == static_cast<std::int64_t>(leaf);  // the leaf is on the face's positive side
-    const FaceFan fan = face_fan(f, an.face_info[fi]);
-    const std::size_t m = fan.ring.size();
-    for (std::size_t k = 0; k < m; ++k) {
-      const PairType ty = fan.sector[k];
-      const Label mine = above ? pair_above(ty) : pair_below(ty);
-      const Label other = above ? pair_below(ty) : pair_above(ty);
-      out.push_back({fan.centre, fan.ring[k], fan.ring[(k + 1) % m], mine, other});
-    }
+    append_sectors(an.faces[fi], an.face_info[fi], leaf, out);
   }
   return out;
+}
+
+namespace {
+// The minimal faces on leaf i's surface, found by probing across each face.
+std::vector<MinFace<3>> local_min_faces(const LinearTree<3>& t, std::size_t i) {
+  std::vector<MinFace<3>> out;
+  const Point<3> A = t.anchor(i);
+  const std::int32_t s = t.leaf_size(i);
+  const auto me = static_cast<std::int64_t>(i);
+  for (int ax = 0; ax < 3; ++ax)
+    for (int side = 0; side < 2; ++side) {
+      Point<3> fa = A;
+      fa[ax] += side * s;
+      Point<3> probe = fa;
+      if (!side) probe[ax] -= 1;
+      const std::int64_t n = t.find_near_or_none(probe, i);
+      if (n < 0 || t.leaf_size(static_cast<std::size_t>(n)) >= s) {
+        out.push_back({ax, fa, s, side ? me : n, side ? n : me});
+        continue;
+      }
+      const int b = (ax + 1) % 3, c = (ax + 2) % 3;
+      for (int q = 0; q < 4; ++q) {
+        Point<3> sa = fa;
+        sa[b] += (q & 1) * (s / 2);
+        sa[c] += (q >> 1) * (s / 2);
+        Point<3> pr = sa;
+        if (!side) pr[ax] -= 1;
+        const std::int64_t m = t.find_near_or_none(pr, i);
+        out.push_back({ax, sa, s / 2, side ? me : m, side ? m : me});
+      }
+    }
+  return out;
+}
+}  // namespace
+
+void analyse_leaves(const LinearTree<3>& t, const RootedGrid<3>& g, const std::vector<LabelSet>& ls,
+                    const std::vector<std::uint32_t>& leaves, std::vector<char>& split, SplitReasons& reasons) {
+  std::atomic<std::int64_t> r_mat{0}, r_man{0}, r_int{0}, r_edge{0}, r_face{0}, r_cyc{0};
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, leaves.size(), 16), [&](const auto& r) {
+    for (std::size_t k = r.begin(); k != r.end(); ++k) {
+      const std::size_t i = leaves[k];
+      if (t.levels[i] == 0) continue;
+      if (ls[i].n >= 3) {
+        ++r_mat;
+        mark(split, static_cast<std::int64_t>(i));
+        continue;
+      }
+      // Sides of faces as edges, from probes around their first unit segment.
+      auto side = [&](int axis, const Point<3>& lo, std::int32_t len) {
+        MinEdge e;
+        e.axis = axis;
+        e.anchor = lo;
+        e.length = len;
+        const int b = (axis + 1) % 3, c = (axis + 2) % 3;
+        const int qb[4] = {-1, 0, 0, -1}, qc[4] = {-1, -1, 0, 0};
+        for (int q = 0; q < 4; ++q) {
+          Point<3> p = lo;
+          p[b] += qb[q];
+          p[c] += qc[q];
+          const std::int64_t n = t.find_near_or_none(p, i);
+          e.around[q] = n;
+          if (n < 0) continue;
+          const std::int32_t ns = t.leaf_size(static_cast<std::size_t>(n));
+          if (ns < len) return std::make_pair(false, true);
+          if (ns > len) e.full_in_all = false;
+        }
+        std::vector<char> dummy;
+        std::atomic<std::int64_t> unused{0};
+        return std::make_pair(true, analyse_edge(e, t, g, ls, dummy, unused).midpoint);
+      };
+      std::vector<Sector> sectors;
+      bool faces_ok = true;
+      for (const auto& f : local_min_faces(t, i)) {
+        const FaceInfo info = analyse_face(f, t, g, ls, side, split, r_face);
+        if (!info.ok) faces_ok = false;
+        append_sectors(f, info, i, sectors);
+      }
+      if (!faces_ok) continue;  // the failing face marked its leaves
+      if (ls[i].n == 2 && !surface_cycle_ok(sectors, ls[i])) {
+        ++r_cyc;
+        mark(split, static_cast<std::int64_t>(i));
+        continue;
+      }
+      if (!leaf_conditions(t, i, g, ls[i], sectors, r_man, r_int)) mark(split, static_cast<std::int64_t>(i));
+    }
+  });
+  reasons.materials += r_mat, reasons.manifold += r_man, reasons.interface_disk += r_int;
+  reasons.edges += r_edge, reasons.faces += r_face, reasons.cycle += r_cyc;
 }
 
 Analysis analyse(const LinearTree<3>& t, const RootedGrid<3>& g, const octree::LabelPyramid<3>& pyramid) {
@@ -488,8 +632,13 @@ Analysis analyse(const LinearTree<3>& t, const RootedGrid<3>& g, const octree::L
     an.edge_info[k] = analyse_edge(an.edges[k], t, g, an.leaf_labels, an.split, r_edge);
   });
   an.face_info.resize(an.faces.size());
+  auto global_side = [&](int axis, const Point<3>& lo, std::int32_t len) {
+    auto it = an.edge_index.find(element_key(axis, lo, len));
+    if (it == an.edge_index.end()) return std::make_pair(false, true);
+    return std::make_pair(true, an.edge_info[static_cast<std::size_t>(it->second)].midpoint);
+  };
   tbb::parallel_for(std::size_t(0), an.faces.size(), [&](std::size_t k) {
-    an.face_info[k] = analyse_face(an.faces[k], t, g, an.leaf_labels, an.edges, an.edge_info, an.edge_index, an.split, r_face);
+    an.face_info[k] = analyse_face(an.faces[k], t, g, an.leaf_labels, global_side, an.split, r_face);
   });
   const double t2 = clock();
   tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 16), [&](const auto& r) {

@@ -24,6 +24,7 @@ OctreeSummary summarise_octree(const surface::Refined& rf) {
   s.split_cycle = r.cycle;
   s.split_fidelity = rf.stats.fidelity_splits;
   s.split_balance = rf.stats.balance_splits;
+  s.split_verification = rf.stats.verification_splits;
   s.root_level = rf.tree.root_level;
   for (int a = 0; a < 3; ++a) s.root_origin[static_cast<std::size_t>(a)] = rf.rooted.origin[a];
   return s;

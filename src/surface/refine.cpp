@@ -12,7 +12,12 @@
 #include "check/boundary_elements.hpp"
 #include "check/distance_engine.hpp"
 #include "check/validity.hpp"
+#include "fill/fill.hpp"
 #include "hord/error.hpp"
+#include "hord/mesh_adjacency.hpp"
+#include "hord/topology.hpp"
+#include <functional>
+#include <set>
 
 namespace hord::surface {
 
@@ -126,6 +131,206 @@ std::int64_t fidelity_splits(const Refined& rf, const std::vector<detail::ImageF
 
 }  // namespace
 
+namespace {
+
+// Leaves of `now` that were not leaves of `before` (same anchor and level).
+std::vector<char> new_leaves(const LinearTree<3>& before, const LinearTree<3>& now) {
+  std::vector<char> fresh(now.size(), 1);
+  std::size_t j = 0;
+  for (std::size_t i = 0; i < now.size(); ++i) {
+    while (j < before.size() && before.keys[j] < now.keys[i]) ++j;
+    if (j < before.size() && before.keys[j] == now.keys[i] && before.levels[j] == now.levels[i]) fresh[i] = 0;
+  }
+  return fresh;
+}
+
+// Calls f(k) for every leaf k whose closed cube touches leaf i (i included).
+template <class F>
+void for_each_touching(const LinearTree<3>& t, std::size_t i, F&& f) {
+  f(i);
+  const auto a = t.anchor(i);
+  const std::int32_t s = t.leaf_size(i);
+  for (int c = 0; c < 27; ++c) {
+    const int d[3] = {c % 3 - 1, (c / 3) % 3 - 1, c / 9 - 1};
+    if (!d[0] && !d[1] && !d[2]) continue;
+    // Probe every half of the adjacent region along the axes where it spans the
+    // leaf (smaller neighbours are half as big).
+    const int n0 = d[0] ? 1 : 2, n1 = d[1] ? 1 : 2, n2 = d[2] ? 1 : 2;
+    for (int z = 0; z < n2; ++z)
+      for (int y = 0; y < n1; ++y)
+        for (int x = 0; x < n0; ++x) {
+          const int h[3] = {x, y, z};
+          octree::Point<3> p{};
+          for (int k = 0; k < 3; ++k)
+            p[k] = d[k] < 0 ? a[k] - 1 : (d[k] > 0 ? a[k] + s : a[k] + h[k] * std::max(1, s / 2));
+          const std::int64_t n = t.find_near_or_none(p, i);
+          if (n >= 0) f(static_cast<std::size_t>(n));
+        }
+  }
+}
+
+std::vector<std::uint32_t> active_after(const LinearTree<3>& before, const LinearTree<3>& now) {
+  const auto fresh = new_leaves(before, now);
+  std::vector<char> act(now.size(), 0);
+  for (std::size_t i = 0; i < now.size(); ++i)
+    if (fresh[i]) for_each_touching(now, i, [&](std::size_t k) { act[k] = 1; });
+  std::vector<std::uint32_t> out;
+  for (std::size_t i = 0; i < now.size(); ++i)
+    if (act[i]) out.push_back(static_cast<std::uint32_t>(i));
+  return out;
+}
+
+std::vector<LabelSet> labels_of(const LinearTree<3>& t, const octree::LabelPyramid<3>& pyramid) {
+  std::vector<LabelSet> ls(t.size());
+  tbb::parallel_for(std::size_t(0), t.size(), [&](std::size_t i) { ls[i] = pyramid.query(t.anchor(i), t.levels[i]); });
+  return ls;
+}
+
+}  // namespace
+
+namespace {
+
+// Is the boundary of material L singular (its link not one cycle) at lattice
+// point p (half-voxel coordinates, even = a voxel corner), in the image?
+bool image_singular(const RootedGrid<3>& g, Label L, const octree::Lattice<3>& p) {
+  const octree::Point<3> v{p[0] / 2, p[1] / 2, p[2] / 2};  // voxel corner
+  // The 12 voxel faces at v: normal to axis a, between voxels v + o - e_a and v + o.
+  std::vector<std::pair<std::int64_t, std::int64_t>> link;
+  auto id = [](int dx, int dy, int dz) { return static_cast<std::int64_t>((dx + 1) + 3 * ((dy + 1) + 3 * (dz + 1))); };
+  for (int a = 0; a < 3; ++a) {
+    const int b = (a + 1) % 3, c = (a + 2) % 3;
+    for (int ob = -1; ob <= 0; ++ob)
+      for (int oc = -1; oc <= 0; ++oc) {
+        octree::Point<3> hi = v;
+        hi[b] += ob, hi[c] += oc;
+        octree::Point<3> lo = hi;
+        lo[a] -= 1;
+        if ((g.at(lo) == L) == (g.at(hi) == L)) continue;
+        // The quad has v as a corner; its two neighbours of v along b and c.
+        int d1[3] = {0, 0, 0}, d2[3] = {0, 0, 0};
+        d1[b] = ob == 0 ? 1 : -1;
+        d2[c] = oc == 0 ? 1 : -1;
+        link.emplace_back(id(d1[0], d1[1], d1[2]), id(d2[0], d2[1], d2[2]));
+      }
+  }
+  if (link.empty()) return false;
+  std::map<std::int64_t, int> deg;
+  for (const auto& [x, y] : link) ++deg[x], ++deg[y];
+  for (const auto& [x, d] : deg)
+    if (d != 2) return true;
+  // One cycle: as many edges as vertices and connected.
+  std::map<std::int64_t, std::int64_t> parent;
+  for (const auto& [x, d] : deg) parent[x] = x;
+  std::function<std::int64_t(std::int64_t)> find = [&](std::int64_t x) { return parent[x] == x ? x : parent[x] = find(parent[x]); };
+  for (const auto& [x, y] : link) parent[find(x)] = find(y);
+  const auto r = find(deg.begin()->first);
+  for (const auto& [x, d] : deg)
+    if (find(x) != r) return true;
+  return false;
+}
+
+// Compares the topology of the filled mesh with the image's; marks for
+// splitting the leaves around every point where a mismatched material's
+// boundary is singular in one and not in the other. Returns how many leaves.
+std::size_t topology_splits(const Refined& rf, const TopologyInvariants& image_topo, std::vector<char>& split) {
+  const fill::LatticeTets lt = fill::fill_octree(rf.tree, rf.analysis, rf.rooted.background, false);
+  Mesh<3> m;
+  m.points.resize(lt.points.size());
+  for (std::size_t i = 0; i < lt.points.size(); ++i) m.points[i] = {double(lt.points[i][0]), double(lt.points[i][1]), double(lt.points[i][2])};
+  m.cells = lt.tets;
+  m.labels.assign(lt.labels.begin(), lt.labels.end());
+  const VertexCells vc = vertex_cells<3>(m.points.size(), m.cells);
+  const auto nb = facet_neighbors<3>(m.points.size(), m.cells, &vc);
+  const TopologyInvariants mt = mesh_topology(m, rf.rooted.background, &vc, &nb);
+  if (compare_topology(image_topo, mt).empty()) return 0;
+  // Materials whose invariants differ.
+  std::set<std::int32_t> bad;
+  std::map<std::int32_t, const MaterialTopology*> im, me;
+  for (const auto& x : image_topo.materials) im[x.label] = &x;
+  for (const auto& x : mt.materials) me[x.label] = &x;
+  for (const auto& [l, x] : im)
+    if (!me.count(l) || !(x->region == me[l]->region) || !(x->boundary == me[l]->boundary)) bad.insert(l);
+  for (const auto& [l, x] : me)
+    if (!im.count(l)) bad.insert(l);
+  std::map<std::pair<std::int32_t, std::int32_t>, const InterfaceTopology*> ii, mi;
+  for (const auto& x : image_topo.interfaces) ii[{x.a, x.b}] = &x;
+  for (const auto& x : mt.interfaces) mi[{x.a, x.b}] = &x;
+  for (const auto& [k, x] : ii)
+    if (!mi.count(k) || !(x->complex == mi[k]->complex)) bad.insert(k.first), bad.insert(k.second);
+  for (const auto& [k, x] : mi)
+    if (!ii.count(k)) bad.insert(k.first), bad.insert(k.second);
+  bad.erase(rf.rooted.background);
+  // Per bad material: vertices where its boundary complex is singular in the mesh.
+  std::vector<octree::Lattice<3>> points;
+  const std::size_t np = m.points.size();
+  for (auto L : bad) {
+    std::vector<std::vector<std::pair<std::int32_t, std::int32_t>>> link(np);
+    for (std::size_t c = 0; c < m.cells.size(); ++c) {
+      if (m.labels[c] != L) continue;
+      for (int f = 0; f < 4; ++f) {
+        const std::int32_t n = nb[c * 4 + static_cast<std::size_t>(f)];
+        if (n >= 0 && m.labels[static_cast<std::size_t>(n)] == L) continue;
+        const auto& F = kOutwardFacets<3>[static_cast<std::size_t>(f)];
+        const std::int32_t v[3] = {m.cells[c][static_cast<std::size_t>(F[0])], m.cells[c][static_cast<std::size_t>(F[1])], m.cells[c][static_cast<std::size_t>(F[2])]};
+        for (int k = 0; k < 3; ++k) link[static_cast<std::size_t>(v[k])].emplace_back(v[(k + 1) % 3], v[(k + 2) % 3]);
+      }
+    }
+    for (std::size_t v = 0; v < np; ++v) {
+      if (link[v].empty()) continue;
+      std::map<std::int32_t, int> deg;
+      for (const auto& [x, y] : link[v]) ++deg[x], ++deg[y];
+      bool singular = false;
+      for (const auto& [x, d] : deg) singular |= d != 2;
+      if (!singular) {
+        std::map<std::int32_t, std::int32_t> parent;
+        for (const auto& [x, d] : deg) parent[x] = x;
+        std::function<std::int32_t(std::int32_t)> find = [&](std::int32_t x) { return parent[x] == x ? x : parent[x] = find(parent[x]); };
+        for (const auto& [x, y] : link[v]) parent[find(x)] = find(y);
+        const auto r = find(deg.begin()->first);
+        for (const auto& [x, d] : deg) singular |= find(x) != r;
+      }
+      const auto& p = lt.points[v];
+      const bool lattice = p[0] % 2 == 0 && p[1] % 2 == 0 && p[2] % 2 == 0;
+      const bool in_image = lattice && image_singular(rf.rooted, static_cast<Label>(L), p);
+      if (singular != in_image) points.push_back(p);
+    }
+  }
+  std::size_t n = 0;
+  auto mark = [&](std::int64_t leaf) {
+    if (leaf >= 0 && rf.tree.levels[static_cast<std::size_t>(leaf)] > 0 && !split[static_cast<std::size_t>(leaf)]) {
+      split[static_cast<std::size_t>(leaf)] = 1;
+      ++n;
+    }
+  };
+  for (const auto& p : points)
+    for (int c = 0; c < 8; ++c) {
+      // Leaves whose closed cube holds p: the voxels touching it.
+      octree::Point<3> q{};
+      bool ok = true;
+      for (int a = 0; a < 3; ++a) {
+        const int lo = p[a] % 2 == 0 ? p[a] / 2 - 1 : (p[a] - 1) / 2;
+        const int span = p[a] % 2 == 0 ? 2 : 1;
+        const int bit = (c >> a) & 1;
+        if (bit >= span) ok = false;
+        q[a] = lo + bit;
+      }
+      if (ok) mark(rf.tree.find_or_none(q));
+    }
+  if (n == 0) {
+    // No singular point explains it: refine every leaf carrying a bad material's surface.
+    for (std::size_t i = 0; i < rf.tree.size(); ++i) {
+      const auto& ls = rf.analysis.leaf_labels[i];
+      if (ls.n == 2 && (bad.count(ls.a) || bad.count(ls.b))) mark(static_cast<std::int64_t>(i));
+    }
+    for (std::size_t t = 0; t < rf.surface.tris.size(); ++t)
+      if (bad.count(rf.surface.sides[t][0]) || bad.count(rf.surface.sides[t][1]))
+        for (auto leaf : rf.surface.owners[t]) mark(leaf);
+  }
+  return n;
+}
+
+}  // namespace
+
 Refined refine(const IsoGrid<3>& grid, const RefineOptions& opt) {
   Refined rf;
   rf.grid = &grid;
@@ -149,45 +354,82 @@ Refined refine(const IsoGrid<3>& grid, const RefineOptions& opt) {
     rf.stats.material_splits += n;
     rf.tree = octree::split_leaves(rf.tree, split);
   }
-  double t_analysis = 0, t_surface = 0, t_fidelity = 0;
+  double t_analysis = 0, t_surface = 0, t_fidelity = 0, t_verify = 0;
+  const TopologyInvariants image_topo = image_topology(grid, opt.background);
+  // Rounds: analyse the active leaves (all at first; then those whose
+  // neighbourhood changed), split, balance; when nothing splits, build the
+  // surface from a full analysis and check fidelity, which may split again.
+  std::vector<std::uint32_t> active(rf.tree.size());
+  for (std::size_t i = 0; i < active.size(); ++i) active[i] = static_cast<std::uint32_t>(i);
+  auto split_and_balance = [&](const std::vector<char>& split) {
+    const LinearTree<3> before = rf.tree;
+    rf.tree = octree::split_leaves(rf.tree, split);
+    rf.stats.balance_splits += static_cast<std::int64_t>(octree::balance(rf.tree));
+    active = active_after(before, rf.tree);
+  };
   for (rf.stats.rounds = 1; rf.stats.rounds <= opt.max_rounds; ++rf.stats.rounds) {
     if (opt.progress) opt.progress("octree", std::min(0.95, rf.stats.rounds / 40.0));
     double t = now();
-    rf.stats.balance_splits += static_cast<std::int64_t>(octree::balance(rf.tree));
-    rf.analysis = analyse(rf.tree, rf.rooted, pyramid);
+    const auto ls = labels_of(rf.tree, pyramid);
+    std::vector<char> split(rf.tree.size(), 0);
+    SplitReasons r;
+    analyse_leaves(rf.tree, rf.rooted, ls, active, split, r);
     t_analysis += now() - t;
-    const auto& r = rf.analysis.reasons;
     auto& acc = rf.stats.reasons;
     acc.materials += r.materials, acc.manifold += r.manifold, acc.interface_disk += r.interface_disk;
     acc.edges += r.edges, acc.faces += r.faces, acc.cycle += r.cycle;
-    const std::size_t n = rf.analysis.splits();
+    std::size_t n = 0;
+    for (char c : split) n += c != 0;
     if (std::getenv("HORD_DEBUG"))
-      fmt::print(stderr, "round {}: {} leaves, analysis {:.2f}s, topology splits {} (manifold {} local {} faces {} cycle {})\n",
-                 rf.stats.rounds, rf.tree.size(), now() - t, n, r.manifold, r.interface_disk, r.faces, r.cycle);
+      fmt::print(stderr, "round {}: {} leaves, {} active, analysis {:.2f}s, topology splits {} (manifold {} local {} faces {} cycle {})\n",
+                 rf.stats.rounds, rf.tree.size(), active.size(), now() - t, n, r.manifold, r.interface_disk, r.faces, r.cycle);
     if (n) {
       rf.stats.topology_splits += static_cast<std::int64_t>(n);
-      rf.tree = octree::split_leaves(rf.tree, rf.analysis.split);
+      split_and_balance(split);
+      continue;
+    }
+    // Everything local holds: the full analysis builds the surface (and must agree).
+    t = now();
+    rf.analysis = analyse(rf.tree, rf.rooted, pyramid);
+    t_analysis += now() - t;
+    if (rf.analysis.splits()) {
+      rf.stats.topology_splits += static_cast<std::int64_t>(rf.analysis.splits());
+      split_and_balance(rf.analysis.split);
       continue;
     }
     t = now();
     rf.surface = build_surface(rf.tree, rf.analysis);
     t_surface += now() - t;
     t = now();
-    std::vector<char> split(rf.tree.size(), 0);
+    std::fill(split.begin(), split.end(), 0);
     fidelity_splits(rf, faces, opt, split);
     t_fidelity += now() - t;
     std::size_t m = 0;
     for (char c : split) m += c != 0;
     if (std::getenv("HORD_DEBUG")) fmt::print(stderr, "round {}: fidelity splits {} ({:.2f}s)\n", rf.stats.rounds, m, now() - t);
-    if (!m) break;
+    if (!m) {
+      // Every local condition and both bounds hold. Verify the topology of the
+      // whole filled mesh against the image; where it differs, refine around
+      // the points where the boundary complexes differ (worst case: down to
+      // voxels, which are exact).
+      t = now();
+      const std::size_t culprits = topology_splits(rf, image_topo, split);
+      t_verify += now() - t;
+      if (std::getenv("HORD_DEBUG")) fmt::print(stderr, "round {}: topology verification splits {}\n", rf.stats.rounds, culprits);
+      if (!culprits) break;
+      rf.stats.verification_splits += static_cast<std::int64_t>(culprits);
+      split_and_balance(split);
+      continue;
+    }
     rf.stats.fidelity_splits += static_cast<std::int64_t>(m);
-    rf.tree = octree::split_leaves(rf.tree, split);
+    split_and_balance(split);
   }
   if (rf.stats.rounds > opt.max_rounds) throw Failure("octree refinement did not converge");
   rf.stats.seconds.emplace_back("materials", 0.0);
   rf.stats.seconds.emplace_back("analysis", t_analysis);
   rf.stats.seconds.emplace_back("surface", t_surface);
   rf.stats.seconds.emplace_back("fidelity", t_fidelity);
+  rf.stats.seconds.emplace_back("verify", t_verify);
   (void)t0;
   return rf;
 }

@@ -23,7 +23,7 @@ struct RefineOptions {
 
 struct RefineStats {
   int rounds = 0;
-  std::int64_t topology_splits = 0, fidelity_splits = 0, material_splits = 0, balance_splits = 0;
+  std::int64_t topology_splits = 0, fidelity_splits = 0, material_splits = 0, balance_splits = 0, verification_splits = 0;
   SplitReasons reasons;  // accumulated over rounds
   std::vector<std::pair<std::string, double>> seconds;
 };
