@@ -685,12 +685,18 @@ struct Decimator {
     std::vector<TriKey> w;
     for (const auto& [x, t] : d) w.push_back(t);
     if (w.empty()) return false;
-    const auto targets = small_targets(w);
+    // The shortest certifying prefix: fewer witnesses, fewer re-certifications later.
     std::vector<std::pair<BoxPiece<3>, int>> stack;
-    if (!detail::engine::certify_piece<3>(piece, targets, opt.h_im, 1e-3, stack)) return false;
-    n = static_cast<std::int8_t>(w.size());
-    for (std::size_t k = 0; k < w.size(); ++k) out[k] = w[k];
-    return true;
+    for (std::size_t k : {std::size_t(1), std::size_t(2), w.size()}) {
+      if (k > w.size()) continue;
+      const std::vector<TriKey> prefix(w.begin(), w.begin() + static_cast<std::ptrdiff_t>(k));
+      const auto targets = small_targets(prefix);
+      if (!detail::engine::certify_piece<3>(piece, targets, opt.h_im, 1e-3, stack)) continue;
+      n = static_cast<std::int8_t>(k);
+      for (std::size_t j = 0; j < k; ++j) out[j] = prefix[j];
+      return true;
+    }
+    return false;
   }
 
   void setup_fidelity() {
@@ -1126,7 +1132,7 @@ struct Decimator {
     for (st.passes = 1;; ++st.passes) {
       std::priority_queue<Item, std::vector<Item>, std::greater<Item>> heap;
       for (std::size_t v = 0; v < s.pts.size(); ++v) {
-        if (dead[v]) continue;
+        if (dead[v] || changed[v] < previous_pass_start) continue;  // nothing new around v
         edges_of(static_cast<std::int32_t>(v), nb);
         for (auto w : nb)
           if (w > static_cast<std::int32_t>(v) &&
@@ -1142,8 +1148,13 @@ struct Decimator {
         heap.pop();
         if (opt.progress && (++done & 0xffff) == 0) opt.progress(std::min(0.99, static_cast<double>(done) / static_cast<double>(total + 1)));
         if (dead[static_cast<std::size_t>(a)] || dead[static_cast<std::size_t>(b)]) continue;
-        edges_of(a, nb);
-        if (!std::binary_search(nb.begin(), nb.end(), b)) continue;
+        bool edge = false;  // still an edge of the mesh?
+        for (const std::int32_t* p = s.inc.begin(static_cast<std::size_t>(a)); p != s.inc.end(static_cast<std::size_t>(a)) && !edge; ++p)
+          if (s.alive[static_cast<std::size_t>(*p)]) {
+            const auto& c = s.tets[static_cast<std::size_t>(*p)];
+            edge = std::find(c.begin(), c.end(), b) != c.end();
+          }
+        if (!edge) continue;
         // Move the vertex of the higher index first (deterministic), then the other.
         std::int32_t from = b, to = a;
         bool ok = try_collapse(from, to);

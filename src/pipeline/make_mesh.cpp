@@ -34,7 +34,7 @@ Result<MeshResult> make_mesh(const Image3& image, const MeshOptions& opt) {
     ro.h_mi = opt.h_mi / unit;
     ro.background = opt.background;
     ro.progress = opt.progress;
-    const surface::Refined rf = surface::refine(iso, ro);
+    surface::Refined rf = surface::refine(iso, ro);
     out.octree = summarise_octree(rf);
     out.surface_triangles = static_cast<std::int64_t>(rf.surface.tris.size());
     out.seconds.emplace_back("refine", now() - t);
@@ -44,6 +44,9 @@ Result<MeshResult> make_mesh(const Image3& image, const MeshOptions& opt) {
     out.filled_tets = static_cast<std::int64_t>(lt.tets.size());
     out.filled_points = static_cast<std::int64_t>(lt.points.size());
     out.seconds.emplace_back("fill", now() - t);
+    // Only the tree is needed from here on.
+    rf.analysis = {};
+    rf.surface = {};
     if (opt.decimate) {
       t = now();
       if (opt.progress) opt.progress("decimate", 0.0);
