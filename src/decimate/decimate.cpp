@@ -14,6 +14,7 @@
 #include "check/validity.hpp"
 #include "geometry/intersect.hpp"
 #include "geometry/predicates.hpp"
+#include "hord/error.hpp"
 #include "surface/disk_test.hpp"
 #include "hord/topology.hpp"
 #include <cstdio>
@@ -91,6 +92,14 @@ TriKey tri_key(std::int32_t x, std::int32_t y, std::int32_t z) {
 }
 
 geom::I3 i3(const L3& p) { return {p[0], p[1], p[2]}; }
+
+// Orientation on small lattice differences (< 2^13: the determinant < 2^42), exact in int64.
+std::int64_t orient64(const std::array<L3, 4>& p) {
+  const std::int64_t ux = p[1][0] - p[0][0], uy = p[1][1] - p[0][1], uz = p[1][2] - p[0][2];
+  const std::int64_t vx = p[2][0] - p[0][0], vy = p[2][1] - p[0][1], vz = p[2][2] - p[0][2];
+  const std::int64_t wx = p[3][0] - p[0][0], wy = p[3][1] - p[0][1], wz = p[3][2] - p[0][2];
+  return ux * (vy * wz - vz * wy) - uy * (vx * wz - vz * wx) + uz * (vx * wy - vy * wx);
+}
 
 // ------------------------------------------------------------------ the mesh
 
@@ -389,27 +398,38 @@ bool region_link_ok(const State& s, std::int32_t a, std::int32_t b, const std::v
 
 struct Quality {
   double cos2;  // cos^2 of the angle bound
+  // Exact normals in 64-bit integers (lattice differences below 2^14, i.e.
+  // leaves up to 8192 voxels: cross products < 2^29, their dot products < 2^62),
+  // the comparison with cos^2 in long double.
   bool dihedral_ok(const std::array<L3, 4>& t) const {
     static const int F[4][3] = {{1, 2, 3}, {0, 3, 2}, {0, 1, 3}, {0, 2, 1}};
-    std::array<std::array<i128, 3>, 4> n;
+    std::array<std::array<std::int64_t, 3>, 4> n;
     for (int k = 0; k < 4; ++k) {
       const auto& p0 = t[static_cast<std::size_t>(F[k][0])];
       const auto& p1 = t[static_cast<std::size_t>(F[k][1])];
       const auto& p2 = t[static_cast<std::size_t>(F[k][2])];
-      const i128 ux = p1[0] - p0[0], uy = p1[1] - p0[1], uz = p1[2] - p0[2];
-      const i128 vx = p2[0] - p0[0], vy = p2[1] - p0[1], vz = p2[2] - p0[2];
+      const std::int64_t ux = p1[0] - p0[0], uy = p1[1] - p0[1], uz = p1[2] - p0[2];
+      const std::int64_t vx = p2[0] - p0[0], vy = p2[1] - p0[1], vz = p2[2] - p0[2];
       n[static_cast<std::size_t>(k)] = {uy * vz - uz * vy, uz * vx - ux * vz, ux * vy - uy * vx};
     }
-    auto dot = [](const std::array<i128, 3>& x, const std::array<i128, 3>& y) { return x[0] * y[0] + x[1] * y[1] + x[2] * y[2]; };
+    auto dot = [](const std::array<std::int64_t, 3>& x, const std::array<std::int64_t, 3>& y) {
+      return x[0] * y[0] + x[1] * y[1] + x[2] * y[2];
+    };
     for (int k = 0; k < 4; ++k)
       for (int l = k + 1; l < 4; ++l) {
-        const i128 d = dot(n[static_cast<std::size_t>(k)], n[static_cast<std::size_t>(l)]);
+        const std::int64_t d = dot(n[static_cast<std::size_t>(k)], n[static_cast<std::size_t>(l)]);
         if (-d <= 0) continue;  // dihedral angle >= 90°
-        const long double lhs = static_cast<long double>(d) * static_cast<long double>(d);
+        const long double dd = static_cast<long double>(d);
         const long double rhs = static_cast<long double>(cos2) * static_cast<long double>(dot(n[static_cast<std::size_t>(k)], n[static_cast<std::size_t>(k)])) *
                                 static_cast<long double>(dot(n[static_cast<std::size_t>(l)], n[static_cast<std::size_t>(l)]));
-        if (lhs > rhs) return false;
+        if (dd * dd > rhs) return false;
       }
+    return true;
+  }
+  static bool small(const std::array<L3, 4>& t) {
+    for (int k = 1; k < 4; ++k)
+      for (int a = 0; a < 3; ++a)
+        if (std::abs(t[static_cast<std::size_t>(k)][a] - t[0][a]) >= (1 << 13)) return false;
     return true;
   }
 };
@@ -888,7 +908,8 @@ struct Decimator {
       if (std::find(c.begin(), c.end(), b) != c.end()) continue;
       std::array<L3, 4> p;
       for (int k = 0; k < 4; ++k) p[static_cast<std::size_t>(k)] = s.pts[static_cast<std::size_t>(c[static_cast<std::size_t>(k)] == a ? b : c[static_cast<std::size_t>(k)])];
-      if (geom::orient3d(i3(p[0]), i3(p[1]), i3(p[2]), i3(p[3])) <= 0 || !quality.dihedral_ok(p)) {
+      if (!Quality::small(p)) throw Failure("decimation: leaf too large for 64-bit predicates");
+      if (orient64(p) <= 0 || !quality.dihedral_ok(p)) {
         ++st.rejected_quality;
         return false;
       }

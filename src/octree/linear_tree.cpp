@@ -120,6 +120,47 @@ std::size_t balance(LinearTree<D>& tree) {
 }
 
 template <int D>
+std::size_t balance_after_split(LinearTree<D>& tree, std::vector<char>& fresh) {
+  std::size_t total = 0;
+  while (true) {
+    std::vector<std::uint32_t> seeds;
+    for (std::size_t i = 0; i < tree.size(); ++i)
+      if (fresh[i]) seeds.push_back(static_cast<std::uint32_t>(i));
+    std::vector<char> split(tree.size(), 0);
+    std::atomic<bool> any{false};
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, seeds.size(), 256), [&](const auto& r) {
+      for (std::size_t k = r.begin(); k != r.end(); ++k) {
+        const std::size_t i = seeds[k];
+        const int l = tree.levels[i];
+        for_each_neighbour_probe<D>(tree, i, [&](const Point<D>& p) {
+          const std::size_t j = tree.find_near(p, i);
+          if (tree.levels[j] > l + 1) {
+            __atomic_store_n(&split[j], 1, __ATOMIC_RELAXED);
+            any.store(true, std::memory_order_relaxed);
+          }
+        });
+      }
+    });
+    if (!any) break;
+    std::size_t n = 0;
+    for (char c : split) n += c != 0;
+    total += n;
+    // New fresh flags: children of split leaves, plus the previous fresh ones.
+    std::vector<char> next;
+    next.reserve(tree.size() + n * ((1u << D) - 1));
+    for (std::size_t i = 0; i < tree.size(); ++i) {
+      if (split[i] && tree.levels[i] > 0)
+        for (unsigned c = 0; c < (1u << D); ++c) next.push_back(1);
+      else
+        next.push_back(fresh[i]);
+    }
+    tree = split_leaves(tree, split);
+    fresh = std::move(next);
+  }
+  return total;
+}
+
+template <int D>
 bool is_balanced(const LinearTree<D>& tree) {
   for (std::size_t i = 0; i < tree.size(); ++i) {
     bool ok = true;
@@ -139,6 +180,8 @@ template LinearTree<2> split_leaves(const LinearTree<2>&, const std::vector<char
 template LinearTree<3> split_leaves(const LinearTree<3>&, const std::vector<char>&);
 template std::size_t balance(LinearTree<2>&);
 template std::size_t balance(LinearTree<3>&);
+template std::size_t balance_after_split(LinearTree<2>&, std::vector<char>&);
+template std::size_t balance_after_split(LinearTree<3>&, std::vector<char>&);
 template bool is_balanced(const LinearTree<2>&);
 template bool is_balanced(const LinearTree<3>&);
 

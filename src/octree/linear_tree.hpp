@@ -58,6 +58,12 @@ LinearTree<D> split_leaves(const LinearTree<D>& tree, const std::vector<char>& s
 template <int D>
 std::size_t balance(LinearTree<D>& tree);
 
+// The same for a tree that was balanced before some leaves were split:
+// `fresh[i]` marks the leaves created since (only their neighbours can violate
+// the balance). `fresh` is updated to the new tree.
+template <int D>
+std::size_t balance_after_split(LinearTree<D>& tree, std::vector<char>& fresh);
+
 // True when the tree is 2:1 balanced (for tests).
 template <int D>
 bool is_balanced(const LinearTree<D>& tree);

@@ -210,6 +210,33 @@ FaceInfo analyse_face(const MinFace<3>& f, const LinearTree<3>& t, const RootedG
 
 // ------------------------------------------------------------------ leaves
 
+// Euler characteristic of a union of closed unit cubes, counted at lattice
+// points: 8 × (vertex − ½ edges + ¼ faces − ⅛ cubes) of the closure at a point,
+// by the configuration of its 8 voxels (bit = dx + 2 dy + 4 dz).
+const std::array<int, 256> kEulerContribution8 = [] {
+  std::array<int, 256> t{};
+  for (int c = 0; c < 256; ++c) {
+    if (!c) continue;
+    int edges = 0, faces = 0;
+    for (int a = 0; a < 3; ++a)
+      for (int d = 0; d < 2; ++d) {
+        bool any = false;
+        for (int bit = 0; bit < 8; ++bit) any |= ((c >> bit) & 1) && ((bit >> a) & 1) == d;
+        edges += any;
+      }
+    for (int a = 0; a < 3; ++a)
+      for (int b = a + 1; b < 3; ++b)
+        for (int da = 0; da < 2; ++da)
+          for (int db = 0; db < 2; ++db) {
+            bool any = false;
+            for (int bit = 0; bit < 8; ++bit) any |= ((c >> bit) & 1) && ((bit >> a) & 1) == da && ((bit >> b) & 1) == db;
+            faces += any;
+          }
+    t[static_cast<std::size_t>(c)] = 8 - 4 * edges + 2 * faces - __builtin_popcount(static_cast<unsigned>(c));
+  }
+  return t;
+}();
+
 // The image inside the closed leaf against the coarse structure of the leaf:
 // the single manifold condition, each material connected with χ 1 (the coarse
 // cone is), and per label pair the same interface components and χ.
@@ -282,24 +309,20 @@ bool leaf_conditions(const LinearTree<3>& t, std::size_t i, const RootedGrid<3>&
           ++local_topology;
           return false;
         }
-      // χ of the closed union: count lattice vertices, edges, faces, cubes of its closure.
-      std::int64_t chi = 0;
+      // χ of the closed union from the 2x2x2 configuration at every lattice point.
+      std::int64_t chi8 = 0;
       for (std::int32_t z = 0; z <= s; ++z)
         for (std::int32_t y = 0; y <= s; ++y)
-          for (std::int32_t x = 0; x <= s; ++x)
-            for (int S = 0; S < 8; ++S) {
-              const int sx = S & 1, sy = (S >> 1) & 1, sz = (S >> 2) & 1;
-              if ((sx && x == s) || (sy && y == s) || (sz && z == s)) continue;
-              bool touches = false;
-              for (int cz = sz ? 0 : -1; cz <= 0 && !touches; ++cz)
-                for (int cy = sy ? 0 : -1; cy <= 0 && !touches; ++cy)
-                  for (int cx = sx ? 0 : -1; cx <= 0 && !touches; ++cx) {
-                    const std::int32_t X = x + cx, Y = y + cy, Z = z + cz;
-                    if (X < 0 || Y < 0 || Z < 0 || X >= s || Y >= s || Z >= s) continue;
-                    touches = id[static_cast<std::size_t>(X + s * (Y + s * Z))] >= 0;
-                  }
-              if (touches) chi += ((sx + sy + sz) & 1) ? -1 : 1;
+          for (std::int32_t x = 0; x <= s; ++x) {
+            int config = 0;
+            for (int bit = 0; bit < 8; ++bit) {
+              const std::int32_t X = x - 1 + (bit & 1), Y = y - 1 + ((bit >> 1) & 1), Z = z - 1 + ((bit >> 2) & 1);
+              if (X < 0 || Y < 0 || Z < 0 || X >= s || Y >= s || Z >= s) continue;
+              if (id[static_cast<std::size_t>(X + s * (Y + s * Z))] >= 0) config |= 1 << bit;
             }
+            chi8 += kEulerContribution8[config];
+          }
+      const std::int64_t chi = chi8 / 8;
       if (chi != 1) {
         ++local_topology;
         return false;

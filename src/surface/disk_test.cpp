@@ -26,19 +26,23 @@ DiskTest disk_test(const std::vector<std::array<std::int64_t, 4>>& quads, const 
     return r;
   }
   std::vector<std::int64_t> verts;
+  verts.reserve(quads.size() * 4);
   for (const auto& q : quads) verts.insert(verts.end(), q.begin(), q.end());
   std::sort(verts.begin(), verts.end());
   verts.erase(std::unique(verts.begin(), verts.end()), verts.end());
   auto id = [&](std::int64_t v) { return static_cast<int>(std::lower_bound(verts.begin(), verts.end(), v) - verts.begin()); };
+  std::vector<std::array<int, 4>> q(quads.size());
+  for (std::size_t i = 0; i < quads.size(); ++i)
+    for (int k = 0; k < 4; ++k) q[i][static_cast<std::size_t>(k)] = id(quads[i][static_cast<std::size_t>(k)]);
   // Edges with their degree.
-  std::map<std::pair<int, int>, int> deg;
+  std::vector<std::pair<int, int>> edges;
+  edges.reserve(q.size() * 4);
   UF uf(verts.size());
-  for (const auto& q : quads)
+  for (const auto& x : q)
     for (int k = 0; k < 4; ++k) {
-      int a = id(q[k]), b = id(q[(k + 1) % 4]);
+      int a = x[static_cast<std::size_t>(k)], b = x[static_cast<std::size_t>((k + 1) % 4)];
       uf.unite(a, b);
-      if (a > b) std::swap(a, b);
-      ++deg[{a, b}];
+      edges.emplace_back(std::min(a, b), std::max(a, b));
     }
   const int root = uf.find(0);
   for (std::size_t v = 0; v < verts.size(); ++v)
@@ -46,52 +50,72 @@ DiskTest disk_test(const std::vector<std::array<std::int64_t, 4>>& quads, const 
       r.why = "not connected";
       return r;
     }
+  std::sort(edges.begin(), edges.end());
   std::vector<int> bdeg(verts.size(), 0);
   UF bu(verts.size());
-  std::size_t boundary_edges = 0;
-  for (const auto& [e, d] : deg) {
+  std::size_t boundary_edges = 0, distinct_edges = 0;
+  for (std::size_t i = 0; i < edges.size();) {
+    std::size_t j = i + 1;
+    while (j < edges.size() && edges[j] == edges[i]) ++j;
+    const std::size_t d = j - i;
+    ++distinct_edges;
     if (d > 2) {
       r.why = "edge in three or more faces";
       return r;
     }
-    const bool on = rim && rim->edge(verts[static_cast<std::size_t>(e.first)], verts[static_cast<std::size_t>(e.second)]);
+    const auto [ea, eb] = edges[i];
+    const bool on = rim && rim->edge(verts[static_cast<std::size_t>(ea)], verts[static_cast<std::size_t>(eb)]);
     if (rim && on != (d == 1)) {
       r.why = d == 1 ? "boundary edge inside the cube" : "interior edge on the cube surface";
       return r;
     }
     if (d == 1) {
-      ++bdeg[static_cast<std::size_t>(e.first)];
-      ++bdeg[static_cast<std::size_t>(e.second)];
-      bu.unite(e.first, e.second);
+      ++bdeg[static_cast<std::size_t>(ea)];
+      ++bdeg[static_cast<std::size_t>(eb)];
+      bu.unite(ea, eb);
       ++boundary_edges;
     }
+    i = j;
   }
   // Manifold at vertices: the link (one segment per incident quad, between the
   // vertex's two neighbours in that quad) is a single path or cycle.
-  std::vector<std::vector<std::pair<int, int>>> link(verts.size());
-  for (const auto& q : quads)
-    for (int k = 0; k < 4; ++k) link[static_cast<std::size_t>(id(q[k]))].push_back({id(q[(k + 3) % 4]), id(q[(k + 1) % 4])});
-  for (std::size_t v = 0; v < verts.size(); ++v) {
-    const auto& L = link[v];
-    std::map<int, int> ldeg;
-    std::map<int, int> comp;
-    for (const auto& [a, b] : L) ++ldeg[a], ++ldeg[b];
-    std::vector<int> nodes;
-    for (const auto& [n, d] : ldeg) {
-      if (d > 2) {
+  struct L {
+    int v, x, y;
+  };
+  std::vector<L> links;
+  links.reserve(q.size() * 4);
+  for (const auto& x : q)
+    for (int k = 0; k < 4; ++k)
+      links.push_back({x[static_cast<std::size_t>(k)], x[static_cast<std::size_t>((k + 3) % 4)], x[static_cast<std::size_t>((k + 1) % 4)]});
+  std::sort(links.begin(), links.end(), [](const L& a, const L& b) { return a.v < b.v; });
+  std::vector<int> nodes;
+  std::vector<int> ldeg;
+  for (std::size_t i = 0; i < links.size();) {
+    std::size_t j = i + 1;
+    while (j < links.size() && links[j].v == links[i].v) ++j;
+    nodes.clear();
+    for (std::size_t k = i; k < j; ++k) nodes.push_back(links[k].x), nodes.push_back(links[k].y);
+    std::sort(nodes.begin(), nodes.end());
+    // Degrees in the link graph: multiplicities in the sorted list.
+    for (std::size_t k = 0; k < nodes.size();) {
+      std::size_t m = k + 1;
+      while (m < nodes.size() && nodes[m] == nodes[k]) ++m;
+      if (m - k > 2) {
         r.why = "not manifold at a vertex";
         return r;
       }
-      nodes.push_back(n);
+      k = m;
     }
+    nodes.erase(std::unique(nodes.begin(), nodes.end()), nodes.end());
     UF lu(nodes.size());
     auto lid = [&](int n) { return static_cast<int>(std::lower_bound(nodes.begin(), nodes.end(), n) - nodes.begin()); };
-    for (const auto& [a, b] : L) lu.unite(lid(a), lid(b));
-    for (std::size_t i = 1; i < nodes.size(); ++i)
-      if (lu.find(static_cast<int>(i)) != lu.find(0)) {
+    for (std::size_t k = i; k < j; ++k) lu.unite(lid(links[k].x), lid(links[k].y));
+    for (std::size_t k = 1; k < nodes.size(); ++k)
+      if (lu.find(static_cast<int>(k)) != lu.find(0)) {
         r.why = "not manifold at a vertex (pinched)";
         return r;
       }
+    i = j;
   }
   if (boundary_edges == 0) {
     r.why = "closed surface";
@@ -116,7 +140,7 @@ DiskTest disk_test(const std::vector<std::array<std::int64_t, 4>>& quads, const 
       return r;
     }
   }
-  const long chi = static_cast<long>(verts.size()) - static_cast<long>(deg.size()) + static_cast<long>(quads.size());
+  const long chi = static_cast<long>(verts.size()) - static_cast<long>(distinct_edges) + static_cast<long>(quads.size());
   if (chi != 1) {
     r.why = "Euler characteristic not 1";
     return r;

@@ -133,17 +133,6 @@ std::int64_t fidelity_splits(const Refined& rf, const std::vector<detail::ImageF
 
 namespace {
 
-// Leaves of `now` that were not leaves of `before` (same anchor and level).
-std::vector<char> new_leaves(const LinearTree<3>& before, const LinearTree<3>& now) {
-  std::vector<char> fresh(now.size(), 1);
-  std::size_t j = 0;
-  for (std::size_t i = 0; i < now.size(); ++i) {
-    while (j < before.size() && before.keys[j] < now.keys[i]) ++j;
-    if (j < before.size() && before.keys[j] == now.keys[i] && before.levels[j] == now.levels[i]) fresh[i] = 0;
-  }
-  return fresh;
-}
-
 // Calls f(k) for every leaf k whose closed cube touches leaf i (i included).
 template <class F>
 void for_each_touching(const LinearTree<3>& t, std::size_t i, F&& f) {
@@ -169,8 +158,7 @@ void for_each_touching(const LinearTree<3>& t, std::size_t i, F&& f) {
   }
 }
 
-std::vector<std::uint32_t> active_after(const LinearTree<3>& before, const LinearTree<3>& now) {
-  const auto fresh = new_leaves(before, now);
+std::vector<std::uint32_t> active_from(const LinearTree<3>& now, const std::vector<char>& fresh) {
   std::vector<char> act(now.size(), 0);
   for (std::size_t i = 0; i < now.size(); ++i)
     if (fresh[i]) for_each_touching(now, i, [&](std::size_t k) { act[k] = 1; });
@@ -362,10 +350,17 @@ Refined refine(const IsoGrid<3>& grid, const RefineOptions& opt) {
   std::vector<std::uint32_t> active(rf.tree.size());
   for (std::size_t i = 0; i < active.size(); ++i) active[i] = static_cast<std::uint32_t>(i);
   auto split_and_balance = [&](const std::vector<char>& split) {
-    const LinearTree<3> before = rf.tree;
+    std::vector<char> fresh;
+    fresh.reserve(rf.tree.size());
+    for (std::size_t i = 0; i < rf.tree.size(); ++i) {
+      if (split[i] && rf.tree.levels[i] > 0)
+        for (int c = 0; c < 8; ++c) fresh.push_back(1);
+      else
+        fresh.push_back(0);
+    }
     rf.tree = octree::split_leaves(rf.tree, split);
-    rf.stats.balance_splits += static_cast<std::int64_t>(octree::balance(rf.tree));
-    active = active_after(before, rf.tree);
+    rf.stats.balance_splits += static_cast<std::int64_t>(octree::balance_after_split(rf.tree, fresh));
+    active = active_from(rf.tree, fresh);
   };
   for (rf.stats.rounds = 1; rf.stats.rounds <= opt.max_rounds; ++rf.stats.rounds) {
     if (opt.progress) opt.progress("octree", std::min(0.95, rf.stats.rounds / 40.0));
