@@ -64,8 +64,8 @@ int run(const MeshArgs& a) {
   const auto& s = r->octree;
   std::cout << fmt::format("octree: {} leaves ({} with two materials), {} rounds; leaves per level: {}\n", s.leaves,
                            s.two_material_leaves, s.rounds, fmt::join(s.leaves_per_level, " "));
-  std::cout << fmt::format("surface: {} triangles\n", r->surface_triangles);
-  std::cout << fmt::format("filled: {} tetrahedra, {} points\n", r->filled_tets, r->filled_points);
+  std::cout << fmt::format("surface: {} triangles\n", r->surface_facets);
+  std::cout << fmt::format("filled: {} tetrahedra, {} points\n", r->filled_cells, r->filled_points);
   if (o.decimate) {
     const auto& d = r->decimation;
     std::cout << fmt::format("decimation: {} of {} collapses accepted in {} passes (rejected: stratum {}, link {}, quality {}, "
@@ -76,7 +76,7 @@ int run(const MeshArgs& a) {
   std::cout << fmt::format("output: {} tetrahedra, {} points -> {}\n", r->mesh.cells.size(), r->mesh.points.size(), a.output);
   std::cout << "tetrahedra per material:";
   int shown = 0;
-  for (const auto& [l, n] : r->tets_per_material) {
+  for (const auto& [l, n] : r->cells_per_material) {
     if (shown++ == 12) {
       std::cout << " ...";
       break;

@@ -36,7 +36,7 @@ void expect_pass(const Image3& im, double h, double angle, const std::string& wh
       if (ch == ' ') ch = '_';
     (void)write_label_image(im, test::tmp_path(name + ".nii.gz"));  // for reproduction
   }
-  EXPECT_LE(static_cast<std::int64_t>(r->mesh.cells.size()), r->filled_tets);
+  EXPECT_LE(static_cast<std::int64_t>(r->mesh.cells.size()), r->filled_cells);
 }
 }  // namespace
 
@@ -84,8 +84,8 @@ TEST(Decimate, ReallyDecimates) {
   auto r = make_mesh(std::get<Image3>(im.value()), opts(2.0, 15.0));
   ASSERT_TRUE(r.ok());
   EXPECT_TRUE(r->verification->passed());
-  EXPECT_LE(4 * static_cast<std::int64_t>(r->mesh.cells.size()), r->filled_tets)
-      << r->mesh.cells.size() << " of " << r->filled_tets;
+  EXPECT_LE(4 * static_cast<std::int64_t>(r->mesh.cells.size()), r->filled_cells)
+      << r->mesh.cells.size() << " of " << r->filled_cells;
 }
 
 TEST(Decimate, ExactBoundaryStaysExact) {
@@ -95,7 +95,7 @@ TEST(Decimate, ExactBoundaryStaysExact) {
   EXPECT_TRUE(r->verification->passed()) << failures(*r->verification);
   EXPECT_EQ(r->verification->fidelity.worst_mesh_to_image.hi, 0.0);
   EXPECT_LE(r->verification->fidelity.worst_image_to_mesh.hi, 0.01);
-  EXPECT_LT(static_cast<std::int64_t>(r->mesh.cells.size()), r->filled_tets);
+  EXPECT_LT(static_cast<std::int64_t>(r->mesh.cells.size()), r->filled_cells);
 }
 
 TEST(Decimate, IdenticalForOneAndTwoThreads) {

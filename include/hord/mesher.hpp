@@ -18,9 +18,11 @@ namespace hord {
 // of the stencils, enumerated in tests): cones from a leaf centre over the fan
 // of a minimal face from its centre, or of a sub-face from its centre.
 inline constexpr double kFillDihedralBound = 35.264389682754654;  // arctan(1/sqrt(2)), degrees
+// In 2D every fill triangle is right isosceles: the smallest angle is 45°.
+inline constexpr double kFillAngleBound2D = 45.0;
 
 struct MeshOptions {
-  double angle = 19.47;           // required minimum dihedral angle, degrees (<= kFillDihedralBound)
+  double angle = 19.47;           // required minimum (dihedral) angle, degrees (<= kFillDihedralBound, 2D: kFillAngleBound2D)
   double h_im = 1.0, h_mi = 1.0;  // Hausdorff bounds
   bool mm = false;                // bounds in world units
   bool decimate = true;
@@ -30,24 +32,31 @@ struct MeshOptions {
   std::function<void(const std::string& stage, double fraction)> progress;
 };
 
-struct MeshResult {
-  Mesh<3> mesh;                   // world coordinates, positively oriented
+// D = 3: tetrahedra, surface triangles, octree; D = 2: triangles, boundary
+// segments, quadtree.
+template <int D>
+struct MeshResultOf {
+  Mesh<D> mesh;                   // world coordinates, positively oriented
   OctreeSummary octree;
-  std::int64_t surface_triangles = 0;
-  std::int64_t filled_tets = 0, filled_points = 0;  // before decimation
+  std::int64_t surface_facets = 0;                   // triangles (3D) or segments (2D) of the refined surface
+  std::int64_t filled_cells = 0, filled_points = 0;  // before decimation
   struct Decimation {
     std::int64_t attempts = 0, accepted = 0, rejected_stratum = 0, rejected_link = 0, rejected_quality = 0,
                  rejected_mesh_to_image = 0, rejected_image_to_mesh = 0, rejected_manifold = 0, rejected_embedding = 0;
     int passes = 0;
   } decimation;
-  std::vector<std::pair<std::int32_t, std::int64_t>> tets_per_material;
+  std::vector<std::pair<std::int32_t, std::int64_t>> cells_per_material;
   std::vector<std::pair<std::string, double>> seconds;
   std::optional<CheckReport> verification;  // with verify
   std::int64_t peak_rss_kb = 0;
 };
+using MeshResult = MeshResultOf<3>;
+using MeshResult2 = MeshResultOf<2>;
 
 Result<MeshResult> make_mesh(const Image3& image, const MeshOptions& options);
+Result<MeshResult2> make_mesh(const Image2& image, const MeshOptions& options);
 
-nlohmann::json to_json(const MeshResult& result, const MeshOptions& options);
+template <int D>
+nlohmann::json to_json(const MeshResultOf<D>& result, const MeshOptions& options);
 
 }  // namespace hord

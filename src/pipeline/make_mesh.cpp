@@ -36,12 +36,12 @@ Result<MeshResult> make_mesh(const Image3& image, const MeshOptions& opt) {
     ro.progress = opt.progress;
     surface::Refined rf = surface::refine(iso, ro);
     out.octree = summarise_octree(rf);
-    out.surface_triangles = static_cast<std::int64_t>(rf.surface.tris.size());
+    out.surface_facets = static_cast<std::int64_t>(rf.surface.tris.size());
     out.seconds.emplace_back("refine", now() - t);
     t = now();
     if (opt.progress) opt.progress("fill", 0.0);
     fill::LatticeTets lt = fill::fill_octree(rf.tree, rf.analysis, opt.background, opt.keep_background);
-    out.filled_tets = static_cast<std::int64_t>(lt.tets.size());
+    out.filled_cells = static_cast<std::int64_t>(lt.tets.size());
     out.filled_points = static_cast<std::int64_t>(lt.points.size());
     out.seconds.emplace_back("fill", now() - t);
     // Only the tree is needed from here on.
@@ -78,7 +78,7 @@ Result<MeshResult> make_mesh(const Image3& image, const MeshOptions& opt) {
       for (auto& c : m.cells) std::swap(c[2], c[3]);
     std::map<std::int32_t, std::int64_t> per;
     for (auto l : m.labels) ++per[l];
-    out.tets_per_material.assign(per.begin(), per.end());
+    out.cells_per_material.assign(per.begin(), per.end());
     out.seconds.emplace_back("output", now() - t);
     if (opt.verify) {
       t = now();
@@ -97,14 +97,17 @@ Result<MeshResult> make_mesh(const Image3& image, const MeshOptions& opt) {
   });
 }
 
-nlohmann::json to_json(const MeshResult& r, const MeshOptions& o) {
+template <int D>
+nlohmann::json to_json(const MeshResultOf<D>& r, const MeshOptions& o) {
+  const char* cells = D == 3 ? "tetrahedra" : "triangles";
   nlohmann::json j;
   j["options"] = {{"angle", o.angle}, {"h_im", o.h_im}, {"h_mi", o.h_mi}, {"mm", o.mm}, {"decimate", o.decimate},
                   {"background", o.background}};
   const auto& s = r.octree;
   j["octree"] = {{"leaves", s.leaves}, {"rounds", s.rounds}, {"root_level", s.root_level},
                  {"leaves_per_level", s.leaves_per_level}, {"two_material_leaves", s.two_material_leaves}};
-  j["surface_triangles"] = r.surface_triangles;
+  j["dimension"] = D;
+  j[D == 3 ? "surface_triangles" : "surface_segments"] = r.surface_facets;
   if (o.decimate) {
     const auto& d = r.decimation;
     j["decimation"] = {{"passes", d.passes}, {"attempts", d.attempts}, {"accepted", d.accepted},
@@ -112,15 +115,17 @@ nlohmann::json to_json(const MeshResult& r, const MeshOptions& o) {
                                      {"mesh_to_image", d.rejected_mesh_to_image}, {"image_to_mesh", d.rejected_image_to_mesh},
                                      {"single_manifold", d.rejected_manifold}, {"embedding", d.rejected_embedding}}}};
   }
-  j["filled"] = {{"tetrahedra", r.filled_tets}, {"points", r.filled_points}};
-  j["output"] = {{"tetrahedra", r.mesh.cells.size()}, {"points", r.mesh.points.size()}};
+  j["filled"] = {{cells, r.filled_cells}, {"points", r.filled_points}};
+  j["output"] = {{cells, r.mesh.cells.size()}, {"points", r.mesh.points.size()}};
   nlohmann::json per = nlohmann::json::object();
-  for (const auto& [l, n] : r.tets_per_material) per[std::to_string(l)] = n;
-  j["tetrahedra_per_material"] = per;
+  for (const auto& [l, n] : r.cells_per_material) per[std::to_string(l)] = n;
+  j[std::string(cells) + "_per_material"] = per;
   for (const auto& [st, t] : r.seconds) j["seconds"][st] = t;
   j["peak_rss_kb"] = r.peak_rss_kb;
   if (r.verification) j["verification"] = to_json(*r.verification);
   return j;
 }
+
+template nlohmann::json to_json(const MeshResultOf<3>&, const MeshOptions&);
 
 }  // namespace hord

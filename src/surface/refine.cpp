@@ -11,6 +11,7 @@
 
 #include "check/boundary_elements.hpp"
 #include "check/distance_engine.hpp"
+#include "surface/fidelity_splits.hpp"
 #include "check/validity.hpp"
 #include "fill/fill.hpp"
 #include "hord/error.hpp"
@@ -29,104 +30,21 @@ double now() {
 
 Vec<3> lattice_to_u(const RootedGrid<3>& g, const Lattice<3>& p) { return g.to_u(p); }
 
-RootedGrid<3> place_root(const IsoGrid<3>& grid, Label background, double margin, int* root_level) {
-  IVec<3> lo{}, hi{};
-  lo.fill(std::numeric_limits<std::int64_t>::max());
-  hi.fill(std::numeric_limits<std::int64_t>::min());
-  const auto lab = detail::grid_labels(grid);
-  bool any = false;
-  IVec<3> j{};
-  std::size_t k = 0;
-  for (j[2] = 0; j[2] < grid.dims[2]; ++j[2])
-    for (j[1] = 0; j[1] < grid.dims[1]; ++j[1])
-      for (j[0] = 0; j[0] < grid.dims[0]; ++j[0], ++k) {
-        if (lab[k] == background) continue;
-        any = true;
-        for (int a = 0; a < 3; ++a) lo[a] = std::min(lo[a], j[a]), hi[a] = std::max(hi[a], j[a]);
-      }
-  if (!any) throw Failure("the image holds only background (label " + std::to_string(background) + ")");
-  const auto m = static_cast<std::int64_t>(std::ceil(std::max(margin, 1.0)));
-  std::int64_t extent = 0;
-  for (int a = 0; a < 3; ++a) extent = std::max(extent, hi[a] - lo[a] + 1 + 2 * m);
-  int level = 0;
-  while ((std::int64_t(1) << level) < extent) ++level;
-  if (level > 19) throw Failure("the image is too large for the octree (more than 2^19 voxels along an axis)");
-  RootedGrid<3> r;
-  r.grid = &grid;
-  r.background = background;
-  for (int a = 0; a < 3; ++a) {
-    // Centre the object in the root.
-    const std::int64_t slack = (std::int64_t(1) << level) - (hi[a] - lo[a] + 1);
-    r.origin[a] = lo[a] - slack / 2;
-  }
-  *root_level = level;
-  return r;
-}
-
 namespace {
 
-// Marks leaves violating fidelity; returns how many triangles and image faces failed.
 std::int64_t fidelity_splits(const Refined& rf, const std::vector<detail::ImageFace<3>>& faces,
                              const RefineOptions& opt, std::vector<char>& split) {
-  using namespace detail::engine;
-  const auto& S = rf.surface;
-  std::vector<Vec<3>> u(S.points.size());
-  std::vector<std::array<std::int64_t, 3>> iu(S.points.size());
-  for (std::size_t i = 0; i < u.size(); ++i) {
-    u[i] = lattice_to_u(rf.rooted, S.points[i]);
-    for (int a = 0; a < 3; ++a) iu[i][a] = std::llround(u[i][a] * detail::kPredicateScale);
-  }
-  std::map<Label, std::pair<std::vector<std::int32_t>, std::vector<std::int32_t>>> per;
-  for (std::size_t i = 0; i < faces.size(); ++i)
-    for (Label l : {faces[i].below, faces[i].above})
-      if (l != opt.background) per[l].first.push_back(static_cast<std::int32_t>(i));
-  // One facet per (triangle, non-background side), remembering its triangle.
-  std::vector<detail::MeshFacet<3>> facets;
-  std::vector<std::int32_t> facet_tri;
-  for (std::size_t t = 0; t < S.tris.size(); ++t)
-    for (int s = 0; s < 2; ++s) {
-      const Label l = S.sides[t][static_cast<std::size_t>(s)];
-      if (l == opt.background) continue;
-      per[l].second.push_back(static_cast<std::int32_t>(facets.size()));
-      facets.push_back({l, S.sides[t][static_cast<std::size_t>(1 - s)], S.tris[t]});
-      facet_tri.push_back(static_cast<std::int32_t>(t));
-    }
-  std::int64_t bad = 0;
-  auto mark = [&](std::int64_t leaf) {
-    if (leaf >= 0 && rf.tree.levels[static_cast<std::size_t>(leaf)] > 0) split[static_cast<std::size_t>(leaf)] = 1;
-  };
-  const Vec<3> one{1.0, 1.0, 1.0};
-  for (const auto& [label, ids] : per) {
-    FaceTargets<3> image;
-    image.build(faces, ids.first, rf.grid->dims, one);
-    FacetTargets<3> mesh;
-    mesh.build(facets, ids.second, u, iu, 0.0);
-    // h(M_L, I_L): every surface triangle of L within h_mi of L's voxel faces.
-    std::vector<SimplexPiece<3>> mp(ids.second.size());
-    for (std::size_t k = 0; k < mp.size(); ++k) mp[k].c = mesh.tri[k];
-    const auto bad_m = violations<3>(mp, image, opt.h_mi, opt.certify_tolerance);
-    for (std::size_t k = 0; k < mp.size(); ++k) {
-      if (!bad_m[k]) continue;
-      ++bad;
-      for (auto leaf : S.owners[static_cast<std::size_t>(facet_tri[static_cast<std::size_t>(ids.second[k])])]) mark(leaf);
-    }
-    // h(I_L, M_L): every voxel face of L within h_im of L's surface.
-    std::vector<BoxPiece<3>> ip(ids.first.size());
-    for (std::size_t k = 0; k < ip.size(); ++k) ip[k] = BoxPiece<3>::from(image.rects[k]);
-    const auto bad_i = violations<3>(ip, mesh, opt.h_im, opt.certify_tolerance);
-    for (std::size_t k = 0; k < ip.size(); ++k) {
-      if (!bad_i[k]) continue;
-      ++bad;
-      const auto& f = faces[static_cast<std::size_t>(ids.first[k])];
-      for (int side = 0; side < 2; ++side) {
-        octree::Point<3> p{};
-        for (int a = 0; a < 3; ++a) p[a] = static_cast<std::int32_t>(f.p[a] - rf.rooted.origin[a]);
-        if (side == 0) p[static_cast<std::size_t>(f.axis)] -= 1;
-        mark(rf.tree.find_or_none(p));
-      }
-    }
-  }
-  return bad;
+  FidelityInput<3> in;
+  in.grid = rf.grid;
+  in.rooted = &rf.rooted;
+  in.tree = &rf.tree;
+  in.points = &rf.surface.points;
+  in.facets = &rf.surface.tris;
+  in.sides = &rf.surface.sides;
+  in.owners = &rf.surface.owners;
+  in.h_im = opt.h_im, in.h_mi = opt.h_mi, in.tolerance = opt.certify_tolerance;
+  in.background = opt.background;
+  return surface::fidelity_splits<3>(in, faces, split);
 }
 
 }  // namespace

@@ -9,6 +9,7 @@
 #include "hord/iso_grid.hpp"
 #include "octree/label_summary.hpp"
 #include "surface/analysis.hpp"
+#include "surface/place_root.hpp"
 #include "surface/surface_build.hpp"
 
 namespace hord::surface {
@@ -37,9 +38,6 @@ struct Refined {
   RefineStats stats;
 };
 
-// The octree root: a power of two enclosing every non-background cell plus a
-// margin of at least max(bound, 1) cells. Throws Failure on an empty image.
-RootedGrid<3> place_root(const IsoGrid<3>& grid, Label background, double margin, int* root_level);
 
 Refined refine(const IsoGrid<3>& grid, const RefineOptions& options);
 

@@ -1,0 +1,52 @@
+#include "surface/place_root.hpp"
+
+#include <cmath>
+#include <limits>
+#include <string>
+
+#include "check/boundary_elements.hpp"
+#include "hord/error.hpp"
+
+namespace hord::surface {
+
+template <int D>
+octree::RootedGrid<D> place_root(const IsoGrid<D>& grid, Label background, double margin, int* root_level) {
+  IVec<D> lo{}, hi{};
+  lo.fill(std::numeric_limits<std::int64_t>::max());
+  hi.fill(std::numeric_limits<std::int64_t>::min());
+  const auto lab = detail::grid_labels(grid);
+  bool any = false;
+  for (std::size_t k = 0; k < lab.size(); ++k) {
+    if (lab[k] == background) continue;
+    any = true;
+    std::int64_t r = static_cast<std::int64_t>(k);
+    for (int a = 0; a < D; ++a) {
+      const std::int64_t j = r % grid.dims[a];
+      r /= grid.dims[a];
+      lo[a] = std::min(lo[a], j), hi[a] = std::max(hi[a], j);
+    }
+  }
+  if (!any) throw Failure("the image holds only background (label " + std::to_string(background) + ")");
+  const auto m = static_cast<std::int64_t>(std::ceil(std::max(margin, 1.0)));
+  std::int64_t extent = 0;
+  for (int a = 0; a < D; ++a) extent = std::max(extent, hi[a] - lo[a] + 1 + 2 * m);
+  int level = 0;
+  while ((std::int64_t(1) << level) < extent) ++level;
+  const int max_level = D == 3 ? 19 : 29;
+  if (level > max_level)
+    throw Failure("the image is too large for the tree (more than 2^" + std::to_string(max_level) + " voxels along an axis)");
+  octree::RootedGrid<D> r;
+  r.grid = &grid;
+  r.background = background;
+  for (int a = 0; a < D; ++a) {
+    const std::int64_t slack = (std::int64_t(1) << level) - (hi[a] - lo[a] + 1);
+    r.origin[a] = lo[a] - slack / 2;  // the object centred in the root
+  }
+  *root_level = level;
+  return r;
+}
+
+template octree::RootedGrid<2> place_root(const IsoGrid<2>&, Label, double, int*);
+template octree::RootedGrid<3> place_root(const IsoGrid<3>&, Label, double, int*);
+
+}  // namespace hord::surface
