@@ -8,12 +8,13 @@
 #include "hord/image_io.hpp"
 #include "hord/mesh_io.hpp"
 #include "hord/progress.hpp"
+#include "hord/slice.hpp"
 #include "io_helpers.hpp"
 
 namespace hord::cli {
 namespace {
 struct Args {
-  std::string image, mesh, json, plot, label_array;
+  std::string image, mesh, json, plot, label_array, slice;
   std::optional<double> angle, hausdorff, h_im, h_mi;
   double tolerance = 0.01;
   bool mm = false, native = false, quiet = false, no_topology = false, no_fidelity = false;
@@ -62,6 +63,7 @@ Register reg([](CLI::App& app, Context& ctx) {
   c->add_option("--tolerance", a->tolerance, "Hausdorff bracket width, voxels")->check(CLI::Range(1e-6, 1.0));
   c->add_flag("--native", a->native, "measure against the native (anisotropic) voxels instead of the isotropic grid");
   c->add_option("--background", a->background, "background label");
+  c->add_option("--slice", a->slice, "check a 2D mesh against one slice of a 3D image: x=K, y=K or z=K");
   c->add_option("--label-array", a->label_array, "cell array holding the material labels");
   c->add_option("--json", a->json, "write the full report as JSON");
   c->add_option("--plot", a->plot, "write the angle histogram as SVG");
@@ -74,6 +76,19 @@ Register reg([](CLI::App& app, Context& ctx) {
     if (!im) {
       ctx.result = fail(im.error());
       return;
+    }
+    if (!a->slice.empty()) {
+      if (!std::holds_alternative<Image3>(im.value())) {
+        ctx.result = fail(a->image + ": --slice needs a 3D image");
+        return;
+      }
+      auto spec = parse_slice(a->slice);
+      auto sl = spec ? extract_slice(std::get<Image3>(im.value()), spec->first, spec->second) : Result<Image2>(Error{spec.error()});
+      if (!sl) {
+        ctx.result = fail(a->image + ": " + sl.error());
+        return;
+      }
+      im = Result<AnyImage>(AnyImage(std::move(*sl)));
     }
     MeshReadOptions ro;
     ro.label_array = a->label_array;

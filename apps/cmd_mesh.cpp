@@ -11,12 +11,13 @@
 #include "hord/mesh_io.hpp"
 #include "hord/mesher.hpp"
 #include "hord/progress.hpp"
+#include "hord/slice.hpp"
 #include "io_helpers.hpp"
 
 namespace hord::cli {
 namespace {
 struct MeshArgs {
-  std::string input, output, report;
+  std::string input, output, report, slice;
   double angle = 15.0;
   std::optional<double> hausdorff, h_im, h_mi;
   bool mm = false, no_decimate = false, quiet = false, keep_background = false, no_verify = false, msh_binary = false;
@@ -24,6 +25,9 @@ struct MeshArgs {
   int background = 0;
   int msh_version = 41;
 };
+
+template <int D>
+int mesh_and_write(const LabelImage<D>& im, const MeshArgs& a, std::chrono::steady_clock::time_point t0);
 
 int run(const MeshArgs& a) {
   const auto t0 = std::chrono::steady_clock::now();
@@ -34,9 +38,21 @@ int run(const MeshArgs& a) {
   if (!fmt_ok) return fail(fmt_ok.error());
   auto any = read_label_image(a.input);
   if (!any) return fail(any.error());
-  if (std::holds_alternative<Image2>(any.value()))
-    return fail(a.input + ": 2D meshing is not implemented yet (it lands with the 2D issue); no file written");
-  const Image3& im = std::get<Image3>(any.value());
+  if (!a.slice.empty()) {
+    if (!std::holds_alternative<Image3>(any.value())) return fail(a.input + ": --slice needs a 3D image");
+    auto spec = parse_slice(a.slice);
+    if (!spec) return fail(a.input + ": " + spec.error());
+    auto sl = extract_slice(std::get<Image3>(any.value()), spec->first, spec->second);
+    if (!sl) return fail(a.input + ": " + sl.error());
+    return mesh_and_write<2>(*sl, a, t0);
+  }
+  if (std::holds_alternative<Image2>(any.value())) return mesh_and_write<2>(std::get<Image2>(any.value()), a, t0);
+  return mesh_and_write<3>(std::get<Image3>(any.value()), a, t0);
+}
+
+template <int D>
+int mesh_and_write(const LabelImage<D>& im, const MeshArgs& a, std::chrono::steady_clock::time_point t0) {
+  const char* cells = D == 3 ? "tetrahedra" : "triangles";
   MeshOptions o;
   o.angle = a.angle;
   o.h_im = a.hausdorff ? *a.hausdorff : a.h_im.value_or(1.0);
@@ -62,10 +78,11 @@ int run(const MeshArgs& a) {
   const double total = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 
   const auto& s = r->octree;
-  std::cout << fmt::format("octree: {} leaves ({} with two materials), {} rounds; leaves per level: {}\n", s.leaves,
-                           s.two_material_leaves, s.rounds, fmt::join(s.leaves_per_level, " "));
-  std::cout << fmt::format("surface: {} triangles\n", r->surface_facets);
-  std::cout << fmt::format("filled: {} tetrahedra, {} points\n", r->filled_cells, r->filled_points);
+  std::cout << fmt::format("{}: {} leaves ({} with two materials), {} rounds\n", D == 3 ? "octree" : "quadtree", s.leaves,
+                           s.two_material_leaves, s.rounds)
+            << fmt::format("leaves per level: {}\n", fmt::join(s.leaves_per_level, " "));
+  std::cout << fmt::format("surface: {} {}\n", r->surface_facets, D == 3 ? "triangles" : "segments");
+  std::cout << fmt::format("filled: {} {}, {} points\n", r->filled_cells, cells, r->filled_points);
   if (o.decimate) {
     const auto& d = r->decimation;
     std::cout << fmt::format("decimation: {} of {} collapses accepted in {} passes (rejected: stratum {}, link {}, quality {}, "
@@ -73,8 +90,8 @@ int run(const MeshArgs& a) {
                              d.accepted, d.attempts, d.passes, d.rejected_stratum, d.rejected_link, d.rejected_quality,
                              d.rejected_mesh_to_image, d.rejected_image_to_mesh, d.rejected_manifold, d.rejected_embedding);
   }
-  std::cout << fmt::format("output: {} tetrahedra, {} points -> {}\n", r->mesh.cells.size(), r->mesh.points.size(), a.output);
-  std::cout << "tetrahedra per material:";
+  std::cout << fmt::format("output: {} {}, {} points -> {}\n", r->mesh.cells.size(), cells, r->mesh.points.size(), a.output);
+  std::cout << cells << " per material:";
   int shown = 0;
   for (const auto& [l, n] : r->cells_per_material) {
     if (shown++ == 12) {
@@ -86,7 +103,7 @@ int run(const MeshArgs& a) {
   std::cout << "\n";
   if (r->verification) {
     const auto& v = *r->verification;
-    std::cout << fmt::format("quality: dihedral min {:.3f}°, max {:.3f}° (bound {:g}°)\n", v.quality.min_angle,
+    std::cout << fmt::format("quality: {} min {:.3f}°, max {:.3f}° (bound {:g}°)\n", D == 3 ? "dihedral" : "angle", v.quality.min_angle,
                              v.quality.max_angle, o.angle);
     std::cout << fmt::format("fidelity: h(M,I) <= {:.4f}, h(I,M) <= {:.4f} voxels (bounds {:g}, {:g}{})\n",
                              v.fidelity.worst_mesh_to_image.hi, v.fidelity.worst_image_to_mesh.hi, o.h_mi, o.h_im,
@@ -117,7 +134,8 @@ Register reg([](CLI::App& app, Context& ctx) {
   auto* c = app.add_subcommand("mesh", "Mesh a label image with tetrahedra (3D) or triangles (2D)");
   c->add_option("INPUT", args->input, "label image")->required();
   c->add_option("-o,--output", args->output, "output mesh (.vtu .msh .mesh .inp .stl .obj .ply)")->required();
-  c->add_option("--angle", args->angle, "minimum dihedral angle bound, degrees (default 15, at most 35.26)");
+  c->add_option("--angle", args->angle, "minimum dihedral (3D) or planar (2D) angle bound, degrees (default 15; at most 35.26 in 3D, 45 in 2D)");
+  c->add_option("--slice", args->slice, "mesh one slice of a 3D image in 2D: x=K, y=K or z=K");
   auto* h = c->add_option("--hausdorff", args->hausdorff, "two-sided Hausdorff bound, both directions (default 1 voxel)");
   c->add_option("--h-im", args->h_im, "bound on h(image, mesh)")->excludes(h);
   c->add_option("--h-mi", args->h_mi, "bound on h(mesh, image)")->excludes(h);

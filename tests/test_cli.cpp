@@ -102,3 +102,47 @@ TEST(Cli, MeshThenCheck) {
   EXPECT_EQ(r.code, 2);
   EXPECT_FALSE(std::filesystem::exists(out2));
 }
+
+// 2D: a 2D image is meshed with triangles; every output format opens in the
+// reader and passes hord check; a slice of a 3D image through --slice.
+TEST(Cli, Mesh2DThenCheck) {
+  const auto img = tmp_path("brain.nii.gz");
+  ASSERT_EQ(run(kCli, "phantom brain -o " + img).code, 0);
+  for (const char* ext : {".vtu", ".msh", ".mesh"}) {
+    const auto out = tmp_path(std::string("brain") + ext);
+    auto r = run(kCli, "mesh " + img + " -o " + out + " --angle 19.47 --hausdorff 2 -q --report " + tmp_path("rep.json"));
+    EXPECT_EQ(r.code, 0) << r.out << r.err;
+    EXPECT_NE(r.out.find("triangles"), std::string::npos) << r.out;
+    r = run(kCli, "check " + img + " " + out + " --angle 19.47 --hausdorff 2 -q");
+    EXPECT_EQ(r.code, 0) << ext << "\n" << r.out << r.err;
+  }
+  for (const char* ext : {".obj", ".ply"}) {
+    const auto out = tmp_path(std::string("brain") + ext);
+    EXPECT_EQ(run(kCli, "mesh " + img + " -o " + out + " -q").code, 0);
+    EXPECT_TRUE(std::filesystem::exists(out));
+  }
+  // Above the 2D stencil bound: refused, no file.
+  const auto none = tmp_path("none.vtu");
+  auto r = run(kCli, "mesh " + img + " -o " + none + " --angle 46 -q");
+  EXPECT_EQ(r.code, 2);
+  EXPECT_TRUE(one_line(r.err)) << r.err;
+  EXPECT_FALSE(std::filesystem::exists(none));
+
+  // A slice of a 3D phantom, checked against the same slice.
+  const auto vol = tmp_path("nested.nii.gz");
+  ASSERT_EQ(run(kCli, "phantom nested --size 24 -o " + vol).code, 0);
+  const auto sl = tmp_path("slice.vtu");
+  r = run(kCli, "mesh " + vol + " --slice z=12 -o " + sl + " --angle 19.47 --hausdorff 1 -q");
+  EXPECT_EQ(r.code, 0) << r.out << r.err;
+  r = run(kCli, "check " + vol + " " + sl + " --slice z=12 --angle 19.47 --hausdorff 1 -q");
+  EXPECT_EQ(r.code, 0) << r.out << r.err;
+  // The same mesh against another slice fails fidelity or topology.
+  r = run(kCli, "check " + vol + " " + sl + " --slice z=3 --hausdorff 1 -q");
+  EXPECT_EQ(r.code, 1) << r.out << r.err;
+  for (const char* bad : {"z=99", "w=3", "z=a", "z="}) {
+    r = run(kCli, "mesh " + vol + " --slice " + bad + " -o " + none + " -q");
+    EXPECT_EQ(r.code, 2) << bad;
+    EXPECT_TRUE(one_line(r.err)) << r.err;
+    EXPECT_FALSE(std::filesystem::exists(none));
+  }
+}

@@ -5,6 +5,9 @@
 
 #include "check/boundary_elements.hpp"
 #include "decimate/decimate.hpp"
+#include "decimate/decimate_2d.hpp"
+#include "fill/fill_2d.hpp"
+#include "surface/refine_2d.hpp"
 #include "fill/fill.hpp"
 #include "hord/iso_grid.hpp"
 #include "hord/mesher.hpp"
@@ -97,6 +100,102 @@ Result<MeshResult> make_mesh(const Image3& image, const MeshOptions& opt) {
   });
 }
 
+namespace {
+OctreeSummary summarise_quadtree(const surface::Refined2& rf) {
+  OctreeSummary s;
+  s.rounds = rf.stats.rounds;
+  s.leaves = static_cast<std::int64_t>(rf.tree.size());
+  s.leaves_per_level.assign(static_cast<std::size_t>(rf.tree.root_level) + 1, 0);
+  for (auto l : rf.tree.levels) ++s.leaves_per_level[l];
+  for (const auto& ls : rf.analysis.leaf_labels) s.two_material_leaves += ls.n == 2;
+  const auto& r = rf.stats.reasons;
+  s.split_materials = rf.stats.material_splits + r.materials;
+  s.split_manifold = r.manifold;
+  s.split_faces = r.faces;
+  s.split_cycle = r.cycle;
+  s.split_fidelity = rf.stats.fidelity_splits;
+  s.split_balance = rf.stats.balance_splits;
+  s.split_verification = rf.stats.verification_splits;
+  s.root_level = rf.tree.root_level;
+  for (int a = 0; a < 2; ++a) s.root_origin[static_cast<std::size_t>(a)] = rf.rooted.origin[a];
+  return s;
+}
+}  // namespace
+
+Result<MeshResult2> make_mesh(const Image2& image, const MeshOptions& opt) {
+  return catch_failure("mesh", [&]() -> Result<MeshResult2> {
+    if (opt.h_im < 0 || opt.h_mi < 0) return Error{"mesh: Hausdorff bounds must be >= 0"};
+    if (opt.angle > kFillAngleBound2D + 1e-9)
+      return Error{fmt::format("mesh: --angle {:g} is above the guaranteed bound {:.0f}° of the 2D fill stencils", opt.angle,
+                               kFillAngleBound2D)};
+    MeshResult2 out;
+    double t = now();
+    const IsoGrid<2> iso = make_iso_grid(image);
+    surface::RefineOptions ro;
+    const double unit = opt.mm ? iso.cell : 1.0;
+    ro.h_im = opt.h_im / unit;
+    ro.h_mi = opt.h_mi / unit;
+    ro.background = opt.background;
+    ro.progress = opt.progress;
+    surface::Refined2 rf = surface::refine_2d(iso, ro);
+    out.octree = summarise_quadtree(rf);
+    out.surface_facets = static_cast<std::int64_t>(rf.surface.segments.size());
+    out.seconds.emplace_back("refine", now() - t);
+    t = now();
+    if (opt.progress) opt.progress("fill", 0.0);
+    fill::LatticeTris lt = fill::fill_quadtree(rf.tree, rf.analysis, opt.background, opt.keep_background);
+    out.filled_cells = static_cast<std::int64_t>(lt.tris.size());
+    out.filled_points = static_cast<std::int64_t>(lt.points.size());
+    out.seconds.emplace_back("fill", now() - t);
+    if (opt.decimate) {
+      t = now();
+      if (opt.progress) opt.progress("decimate", 0.0);
+      const auto lab = detail::grid_labels(iso);
+      const auto faces = detail::image_faces(iso, lab, opt.background);
+      decimate::Input2 di{&iso, &rf.rooted, &faces};
+      decimate::Options dop;
+      dop.angle = opt.angle;
+      dop.h_im = ro.h_im;
+      dop.h_mi = ro.h_mi;
+      dop.background = opt.background;
+      if (opt.progress) dop.progress = [&](double f) { opt.progress("decimate", f); };
+      const decimate::Stats ds = decimate::decimate_2d(lt, di, dop);
+      out.decimation = {ds.attempts, ds.accepted, ds.rejected_stratum, ds.rejected_link, ds.rejected_quality,
+                        ds.rejected_mesh_to_image, ds.rejected_image_to_mesh, ds.rejected_manifold, ds.rejected_embedding, ds.passes};
+      out.seconds.emplace_back("decimate", now() - t);
+    }
+    t = now();
+    Mesh<2>& m = out.mesh;
+    m.frame = image.frame;
+    m.points.resize(lt.points.size());
+    for (std::size_t i = 0; i < lt.points.size(); ++i) m.points[i] = iso.u_to_world(rf.rooted.to_u(lt.points[i]));
+    m.cells = lt.tris;
+    m.labels.assign(lt.labels.begin(), lt.labels.end());
+    // A mirrored frame turns counter-clockwise lattice triangles clockwise in the world.
+    const auto& Dm = image.frame.direction;
+    if (Dm[0] * Dm[3] - Dm[1] * Dm[2] < 0)
+      for (auto& c : m.cells) std::swap(c[1], c[2]);
+    std::map<std::int32_t, std::int64_t> per;
+    for (auto l : m.labels) ++per[l];
+    out.cells_per_material.assign(per.begin(), per.end());
+    out.seconds.emplace_back("output", now() - t);
+    if (opt.verify) {
+      t = now();
+      if (opt.progress) opt.progress("verify", 0.0);
+      CheckOptions co;
+      co.angle = opt.angle;
+      co.h_im = opt.h_im;
+      co.h_mi = opt.h_mi;
+      co.mm = opt.mm;
+      co.background = opt.background;
+      out.verification = check_mesh(image, m, co);
+      out.seconds.emplace_back("verify", now() - t);
+    }
+    out.peak_rss_kb = peak_rss_kb();
+    return out;
+  });
+}
+
 template <int D>
 nlohmann::json to_json(const MeshResultOf<D>& r, const MeshOptions& o) {
   const char* cells = D == 3 ? "tetrahedra" : "triangles";
@@ -126,6 +225,7 @@ nlohmann::json to_json(const MeshResultOf<D>& r, const MeshOptions& o) {
   return j;
 }
 
+template nlohmann::json to_json(const MeshResultOf<2>&, const MeshOptions&);
 template nlohmann::json to_json(const MeshResultOf<3>&, const MeshOptions&);
 
 }  // namespace hord

@@ -1,0 +1,188 @@
+#include "surface/refine_2d.hpp"
+
+#include <chrono>
+#include <map>
+#include <set>
+
+#include "check/boundary_elements.hpp"
+#include "fill/fill_2d.hpp"
+#include "hord/error.hpp"
+#include "hord/mesh_adjacency.hpp"
+#include "hord/topology.hpp"
+#include "surface/fidelity_splits.hpp"
+#include "surface/place_root.hpp"
+
+namespace hord::surface {
+
+namespace {
+double now() { return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count(); }
+
+// Is the boundary of label L pinched at pixel corner q (two L pixels touching
+// only there)?
+bool image_pinch(const RootedGrid<2>& g, Label L, const Point<2>& q) {
+  const bool p00 = g.at({q[0] - 1, q[1] - 1}) == L, p10 = g.at({q[0], q[1] - 1}) == L;
+  const bool p01 = g.at({q[0] - 1, q[1]}) == L, p11 = g.at({q[0], q[1]}) == L;
+  return p00 == p11 && p10 == p01 && p00 != p10;
+}
+
+// Compares the filled mesh's topology with the image's; marks the leaves
+// around every vertex where a mismatched material's boundary is singular in
+// one and not the other (else every leaf carrying that material's boundary).
+std::size_t topology_splits(const Refined2& rf, const TopologyInvariants& image_topo, std::vector<char>& split) {
+  const fill::LatticeTris lt = fill::fill_quadtree(rf.tree, rf.analysis, rf.rooted.background, false);
+  Mesh<2> m;
+  m.points.resize(lt.points.size());
+  for (std::size_t i = 0; i < lt.points.size(); ++i) m.points[i] = {double(lt.points[i][0]), double(lt.points[i][1])};
+  m.cells = lt.tris;
+  m.labels.assign(lt.labels.begin(), lt.labels.end());
+  const VertexCells vc = vertex_cells<2>(m.points.size(), m.cells);
+  const auto nb = facet_neighbors<2>(m.points.size(), m.cells, &vc);
+  const TopologyInvariants mt = mesh_topology(m, rf.rooted.background, &vc, &nb);
+  if (compare_topology(image_topo, mt).empty()) return 0;
+  std::set<std::int32_t> bad;
+  std::map<std::int32_t, const MaterialTopology*> im, me;
+  for (const auto& x : image_topo.materials) im[x.label] = &x;
+  for (const auto& x : mt.materials) me[x.label] = &x;
+  for (const auto& [l, x] : im)
+    if (!me.count(l) || !(x->region == me[l]->region) || !(x->boundary == me[l]->boundary)) bad.insert(l);
+  for (const auto& [l, x] : me)
+    if (!im.count(l)) bad.insert(l);
+  std::map<std::pair<std::int32_t, std::int32_t>, const InterfaceTopology*> ii, mi;
+  for (const auto& x : image_topo.interfaces) ii[{x.a, x.b}] = &x;
+  for (const auto& x : mt.interfaces) mi[{x.a, x.b}] = &x;
+  for (const auto& [k, x] : ii)
+    if (!mi.count(k) || !(x->complex == mi[k]->complex)) bad.insert(k.first), bad.insert(k.second);
+  for (const auto& [k, x] : mi)
+    if (!ii.count(k)) bad.insert(k.first), bad.insert(k.second);
+  bad.erase(rf.rooted.background);
+  std::vector<octree::Lattice<2>> points;
+  for (auto L : bad) {
+    std::vector<int> degree(m.points.size(), 0);
+    for (std::size_t c = 0; c < m.cells.size(); ++c) {
+      if (m.labels[c] != L) continue;
+      for (int f = 0; f < 3; ++f) {
+        const std::int32_t n = nb[c * 3 + static_cast<std::size_t>(f)];
+        if (n >= 0 && m.labels[static_cast<std::size_t>(n)] == L) continue;
+        for (int k : kOutwardFacets<2>[static_cast<std::size_t>(f)]) ++degree[static_cast<std::size_t>(m.cells[c][static_cast<std::size_t>(k)])];
+      }
+    }
+    for (std::size_t v = 0; v < m.points.size(); ++v) {
+      const bool singular = degree[v] != 0 && degree[v] != 2;
+      const auto& p = lt.points[v];
+      const bool corner = p[0] % 2 == 0 && p[1] % 2 == 0;
+      const bool in_image = corner && image_pinch(rf.rooted, static_cast<Label>(L), {p[0] / 2, p[1] / 2});
+      if (singular != in_image) points.push_back(p);
+    }
+  }
+  std::size_t n = 0;
+  auto mark = [&](std::int64_t leaf) {
+    if (leaf >= 0 && rf.tree.levels[static_cast<std::size_t>(leaf)] > 0 && !split[static_cast<std::size_t>(leaf)]) {
+      split[static_cast<std::size_t>(leaf)] = 1;
+      ++n;
+    }
+  };
+  for (const auto& p : points)
+    for (int c = 0; c < 4; ++c) {
+      // Leaves whose closed square holds p: the pixels touching it.
+      Point<2> q{};
+      bool ok = true;
+      for (int a = 0; a < 2; ++a) {
+        const int lo = p[a] % 2 == 0 ? p[a] / 2 - 1 : (p[a] - 1) / 2;
+        const int span = p[a] % 2 == 0 ? 2 : 1;
+        const int bit = (c >> a) & 1;
+        if (bit >= span) ok = false;
+        q[a] = lo + bit;
+      }
+      if (ok) mark(rf.tree.find_or_none(q));
+    }
+  if (n == 0) {
+    for (std::size_t i = 0; i < rf.tree.size(); ++i) {
+      const auto& ls = rf.analysis.leaf_labels[i];
+      if (ls.n == 2 && (bad.count(ls.a) || bad.count(ls.b))) mark(static_cast<std::int64_t>(i));
+    }
+    for (std::size_t t = 0; t < rf.surface.segments.size(); ++t)
+      if (bad.count(rf.surface.sides[t][0]) || bad.count(rf.surface.sides[t][1]))
+        for (auto leaf : rf.surface.owners[t]) mark(leaf);
+  }
+  return n;
+}
+
+}  // namespace
+
+Refined2 refine_2d(const IsoGrid<2>& grid, const RefineOptions& opt) {
+  Refined2 rf;
+  rf.grid = &grid;
+  int root_level = 0;
+  double t0 = now();
+  rf.rooted = place_root<2>(grid, opt.background, std::max(opt.h_im, opt.h_mi) + 1.0, &root_level);
+  octree::LabelPyramid<2> pyramid(rf.rooted, root_level);
+  const auto lab = detail::grid_labels(grid);
+  const auto faces = detail::image_faces(grid, lab, opt.background);
+  const TopologyInvariants image_topo = image_topology(grid, opt.background);
+  rf.stats.seconds.emplace_back("setup", now() - t0);
+  rf.tree = octree::make_root<2>(root_level);
+  while (true) {
+    rf.stats.balance_splits += static_cast<std::int64_t>(octree::balance(rf.tree));
+    std::vector<char> split(rf.tree.size(), 0);
+    std::int64_t n = 0;
+    for (std::size_t i = 0; i < rf.tree.size(); ++i)
+      if (rf.tree.levels[i] > 0 && pyramid.query(rf.tree.anchor(i), rf.tree.levels[i]).n >= 3) split[i] = 1, ++n;
+    if (!n) break;
+    rf.stats.material_splits += n;
+    rf.tree = octree::split_leaves(rf.tree, split);
+  }
+  double t_analysis = 0, t_fidelity = 0, t_verify = 0;
+  auto split_and_balance = [&](const std::vector<char>& split) {
+    rf.tree = octree::split_leaves(rf.tree, split);
+    rf.stats.balance_splits += static_cast<std::int64_t>(octree::balance(rf.tree));
+  };
+  for (rf.stats.rounds = 1; rf.stats.rounds <= opt.max_rounds; ++rf.stats.rounds) {
+    if (opt.progress) opt.progress("quadtree", std::min(0.95, rf.stats.rounds / 30.0));
+    double t = now();
+    rf.analysis = analyse_2d(rf.tree, rf.rooted, pyramid);
+    t_analysis += now() - t;
+    const auto& r = rf.analysis.reasons;
+    auto& acc = rf.stats.reasons;
+    acc.materials += r.materials, acc.manifold += r.manifold, acc.faces += r.sides, acc.cycle += r.arcs;
+    if (const std::size_t n = rf.analysis.splits()) {
+      rf.stats.topology_splits += static_cast<std::int64_t>(n);
+      split_and_balance(rf.analysis.split);
+      continue;
+    }
+    rf.surface = build_surface_2d(rf.tree, rf.analysis);
+    t = now();
+    std::vector<char> split(rf.tree.size(), 0);
+    FidelityInput<2> in;
+    in.grid = &grid;
+    in.rooted = &rf.rooted;
+    in.tree = &rf.tree;
+    in.points = &rf.surface.points;
+    in.facets = &rf.surface.segments;
+    in.sides = &rf.surface.sides;
+    in.owners = &rf.surface.owners;
+    in.h_im = opt.h_im, in.h_mi = opt.h_mi, in.tolerance = opt.certify_tolerance;
+    in.background = opt.background;
+    fidelity_splits<2>(in, faces, split);
+    t_fidelity += now() - t;
+    std::size_t m = 0;
+    for (char c : split) m += c != 0;
+    if (m) {
+      rf.stats.fidelity_splits += static_cast<std::int64_t>(m);
+      split_and_balance(split);
+      continue;
+    }
+    t = now();
+    const std::size_t culprits = topology_splits(rf, image_topo, split);
+    t_verify += now() - t;
+    if (!culprits) break;
+    rf.stats.verification_splits += static_cast<std::int64_t>(culprits);
+    split_and_balance(split);
+  }
+  if (rf.stats.rounds > opt.max_rounds) throw Failure("quadtree refinement did not converge");
+  rf.stats.seconds.emplace_back("analysis", t_analysis);
+  rf.stats.seconds.emplace_back("fidelity", t_fidelity);
+  rf.stats.seconds.emplace_back("verify", t_verify);
+  return rf;
+}
+
+}  // namespace hord::surface
