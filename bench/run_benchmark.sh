@@ -6,7 +6,7 @@
 # Images: the aal atlas (/usr/share/mricron/templates/aal.nii.gz, package
 # mricron-data) and CGAL's liver (data/images/liver.inr.gz from
 # /usr/share/doc/libcgal-dev/data.tar.gz). For each:
-#   hord mesh IMAGE -o OUT.vtu --angle 15 --hausdorff H --report R.json   H = 1, 2
+#   hord mesh IMAGE -o OUT.vtu --angle A --hausdorff H --report R.json   H = 1, 2; A = 15 (BENCH_ANGLES)
 #   cgal_mesh3 IMAGE.inr OUT.mesh --facet-distance D --facet-size 3 --cell-size 3   D = 0.5, 1
 # (sizes in voxels of the smallest spacing; aal is converted to INR first by
 # bench/to_inr, not timed), each timed with /usr/bin/time -f '%e %M'; then
@@ -14,7 +14,8 @@
 # on every mesh, against the original IMAGE. Prints one markdown table and
 # writes it, with the machine, the date and the exact commands, to RESULTS.md.
 #
-# Environment: HORD_BUILD (default build) is the build directory holding
+# Environment: BENCH_ANGLES (default "15") lists hord's angle bounds, e.g.
+# BENCH_ANGLES="10 15 19.47" for the whole matrix. HORD_BUILD (default build) is the build directory holding
 # bin/hord, bin/to_inr and bin/cgal_mesh3; missing ones are built with cmake.
 # BENCH_KEEP=DIR keeps the meshes, reports and logs in DIR (default: a
 # temporary directory, removed at the end). BENCH_AAL and BENCH_LIVER replace
@@ -27,6 +28,7 @@ cd "$(dirname "$0")/.."
 ROOT=$(pwd)
 
 RESULTS=${1:-docs/benchmark-results.md}
+ANGLES=${BENCH_ANGLES:-15}  # hord's --angle values (the matrix: "10 15 19.47")
 BUILD=${HORD_BUILD:-build}
 AAL=${BENCH_AAL:-/usr/share/mricron/templates/aal.nii.gz}
 CGAL_DATA=/usr/share/doc/libcgal-dev/data.tar.gz
@@ -105,15 +107,17 @@ check() {  # check NAME IMAGE MESH -> status
 }
 
 bench_image() {  # bench_image KEY IMAGE CGAL_INPUT
-  local key=$1 image=$2 cgal_in=$3 h d name st cst
+  local key=$1 image=$2 cgal_in=$3 h d a name st cst
+  for a in $ANGLES; do
   for h in 1 2; do
-    name=$key-hord-h$h
-    timed "$name" "$HORD" mesh "$image" -o "$WORK/$name.vtu" --angle 15 --hausdorff "$h" --report "$WORK/$name.report.json"
+    name=$key-hord-a$a-h$h
+    timed "$name" "$HORD" mesh "$image" -o "$WORK/$name.vtu" --angle "$a" --hausdorff "$h" --report "$WORK/$name.report.json"
     st=$?
     cst=-
     if [[ -f $WORK/$name.vtu ]]; then check "$name" "$image" "$WORK/$name.vtu"; cst=$?; fi
-    printf 'hord\t%s\t--angle 15 --hausdorff %s\t%s\t%s\t%s\t%s\t%s\t%s\n' "$key" "$h" "$st" "$name.vtu" \
+    printf 'hord\t%s\t--angle %s --hausdorff %s\t%s\t%s\t%s\t%s\t%s\t%s\n' "$key" "$a" "$h" "$st" "$name.vtu" \
       "$name.time" "$name.report.json" "$name.check.json" "$cst" >>"$RUNS"
+  done
   done
   for d in 0.5 1; do
     name=$key-cgal-d$d
