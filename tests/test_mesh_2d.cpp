@@ -12,6 +12,7 @@
 #include "hord/iso_grid.hpp"
 #include "hord/mesher.hpp"
 #include "hord/phantom.hpp"
+#include "support/mesh_guarantees.hpp"
 #include "surface/refine_2d.hpp"
 
 using namespace hord;
@@ -46,22 +47,7 @@ std::string failures(const CheckReport& r) {
 }
 
 void expect_guarantees(const Image2& im, double h, double angle, bool decimate, const std::string& what) {
-  MeshOptions o;
-  o.h_im = o.h_mi = h;
-  o.angle = angle;
-  o.decimate = decimate;
-  auto r = make_mesh(im, o);
-  ASSERT_TRUE(r.ok()) << what << ": " << r.error();
-  ASSERT_TRUE(r->verification.has_value());
-  const auto& v = *r->verification;
-  EXPECT_TRUE(v.passed()) << what << " H=" << h << " angle=" << angle << " decimate=" << decimate << "\n" << failures(v);
-  EXPECT_TRUE(v.validity.valid()) << what;
-  EXPECT_TRUE(v.topology_mismatches.empty()) << what;
-  EXPECT_GE(v.quality.min_angle, decimate ? angle : 45.0 - 1e-9) << what;
-  EXPECT_EQ(v.mesh_topology.materials.size(), v.image_topology.materials.size()) << what << ": a label was dropped";
-  if (decimate) {
-    EXPECT_LE(static_cast<std::int64_t>(r->mesh.cells.size()), r->filled_cells) << what;
-  }
+  test::expect_mesh_guarantees(im, h, angle, decimate, what);
 }
 
 Image2 phantom2(const std::string& name, int size = 0) {

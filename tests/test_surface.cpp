@@ -13,14 +13,7 @@ using namespace hord;
 
 namespace {
 
-void expect_good(const Image3& im, double h, const std::string& what) {
-  SurfaceOptions o;
-  o.h_im = o.h_mi = h;
-  auto r = make_surface(im, o);
-  ASSERT_TRUE(r.ok()) << what << ": " << r.error();
-  const auto c = test::check_surface(im, r->surface);
-  EXPECT_TRUE(c.ok(h, 0.01)) << what << " H=" << h << ": " << c.summary();
-}
+void expect_good(const Image3& im, double h, const std::string& what) { test::expect_surface_good(im, h, what, false); }
 
 Image3 block(int n, const std::vector<Label>& labels, int pad) {
   Image3 im;

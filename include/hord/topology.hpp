@@ -16,6 +16,7 @@
 #pragma once
 #include <cstdint>
 #include <string>
+#include <set>
 #include <vector>
 
 #include "hord/image.hpp"
@@ -66,5 +67,9 @@ TopologyInvariants mesh_topology(const Mesh<D>& mesh, std::int32_t background, c
 
 // Human-readable mismatches, empty if all invariants agree.
 std::vector<std::string> compare_topology(const TopologyInvariants& image, const TopologyInvariants& mesh);
+
+// The labels involved in any mismatch: materials whose region or boundary
+// differs or that are in one only, and both sides of every differing interface.
+std::set<std::int32_t> mismatched_labels(const TopologyInvariants& image, const TopologyInvariants& mesh);
 
 }  // namespace hord

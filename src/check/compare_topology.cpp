@@ -2,6 +2,7 @@
 #include <fmt/ranges.h>
 
 #include <map>
+#include <set>
 
 #include "hord/topology.hpp"
 
@@ -51,6 +52,25 @@ std::vector<std::string> compare_topology(const TopologyInvariants& image, const
     if (!ii.count(k))
       out.push_back(fmt::format("interface {}|{}: in the mesh ({}) but not in the image", k.first, k.second, describe(t->complex)));
   return out;
+}
+
+std::set<std::int32_t> mismatched_labels(const TopologyInvariants& image, const TopologyInvariants& mesh) {
+  std::set<std::int32_t> bad;
+  std::map<std::int32_t, const MaterialTopology*> im, me;
+  for (const auto& x : image.materials) im[x.label] = &x;
+  for (const auto& x : mesh.materials) me[x.label] = &x;
+  for (const auto& [l, x] : im)
+    if (!me.count(l) || !(x->region == me[l]->region) || !(x->boundary == me[l]->boundary)) bad.insert(l);
+  for (const auto& [l, x] : me)
+    if (!im.count(l)) bad.insert(l);
+  std::map<std::pair<std::int32_t, std::int32_t>, const InterfaceTopology*> ii, mi;
+  for (const auto& x : image.interfaces) ii[{x.a, x.b}] = &x;
+  for (const auto& x : mesh.interfaces) mi[{x.a, x.b}] = &x;
+  for (const auto& [k, x] : ii)
+    if (!mi.count(k) || !(x->complex == mi[k]->complex)) bad.insert(k.first), bad.insert(k.second);
+  for (const auto& [k, x] : mi)
+    if (!ii.count(k)) bad.insert(k.first), bad.insert(k.second);
+  return bad;
 }
 
 }  // namespace hord

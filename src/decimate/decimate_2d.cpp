@@ -392,6 +392,48 @@ struct Decimator2 {
     return clear;
   }
 
+  // After a collapse of an outer-boundary vertex, the triangles around b and
+  // around every vertex of the moved triangles must turn by exactly 2π
+  // (interior vertex) or by less (on the outer boundary): no fold. Lattice
+  // angles are far from these values unless they are equal, so a tolerance
+  // of 1e-9 decides exactly.
+  bool no_fold(std::int32_t a, std::int32_t b, const std::vector<Tri>& after_b) const {
+    std::vector<std::int32_t> vs{b};
+    for (const auto& t : after_b)
+      for (auto x : t.v)
+        if (x != b) vs.push_back(x);
+    std::sort(vs.begin(), vs.end());
+    vs.erase(std::unique(vs.begin(), vs.end()), vs.end());
+    for (auto v : vs) {
+      std::vector<Tri> tv;
+      if (v == b) {
+        tv = after_b;
+      } else {
+        for (auto t : star(v)) {
+          if (t.has(a) && t.has(b)) continue;
+          for (auto& x : t.v)
+            if (x == a) x = b;
+          tv.push_back(t);
+        }
+      }
+      double sum = 0;
+      for (const auto& t : tv) {
+        int k = 0;
+        while (t.v[static_cast<std::size_t>(k)] != v) ++k;
+        const auto& o = u[static_cast<std::size_t>(v)];
+        const auto& x = u[static_cast<std::size_t>(t.v[static_cast<std::size_t>((k + 1) % 3)])];
+        const auto& y = u[static_cast<std::size_t>(t.v[static_cast<std::size_t>((k + 2) % 3)])];
+        const double ux = x[0] - o[0], uy = x[1] - o[1], wx = y[0] - o[0], wy = y[1] - o[1];
+        sum += std::atan2(ux * wy - uy * wx, ux * wx + uy * wy);
+      }
+      bool boundary = false;
+      for (const auto& sp : spokes_of(v, tv)) boundary |= sp.left == kOut || sp.right == kOut;
+      const double turn = 2 * std::numbers::pi;
+      if (boundary ? sum >= turn - 1e-9 : std::abs(sum - turn) > 1e-9) return false;
+    }
+    return true;
+  }
+
   // ------------------------------------------------------------ collapse
   struct Update {
     std::int32_t entry;
@@ -498,7 +540,7 @@ struct Decimator2 {
     }
     // Embedding on the outer boundary.
     const bool on_outer = c >= 0 && (p0 == kOut || p1 == kOut);
-    if (on_outer && !sweep_clear(a, b, c, sa)) {
+    if (on_outer && (!sweep_clear(a, b, c, sa) || !no_fold(a, b, after))) {
       ++st.rejected_embedding;
       return false;
     }

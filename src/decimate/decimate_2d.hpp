@@ -15,7 +15,9 @@
 //     collapse are exactly the images of those before (no two merge, none
 //     appears or changes its materials);
 //  4. embedding: a collapse on the outer boundary sweeps a triangle that no
-//     other part of the outer boundary enters.
+//     other part of the outer boundary (nor a neighbour of the vertex) enters,
+//     and leaves every vertex it touches turning by 2π (inside) or less (on
+//     the outer boundary): no fold.
 // Shortest edges first, repeated until no collapse is accepted. Sequential, so
 // the result does not depend on the thread count.
 #pragma once

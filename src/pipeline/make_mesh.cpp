@@ -12,39 +12,74 @@
 #include "hord/iso_grid.hpp"
 #include "hord/mesher.hpp"
 #include "surface/refine.hpp"
+#include "surface/tree_summary.hpp"
 #include "util/peak_memory.hpp"
 
 namespace hord {
 
 namespace {
 double now() { return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count(); }
-}  // namespace
 
-OctreeSummary summarise_octree(const surface::Refined& rf);  // make_surface.cpp
+// The steps that differ between dimensions; the pipeline below is one.
+surface::Refined refine_tree(const IsoGrid<3>& g, const surface::RefineOptions& o) { return surface::refine(g, o); }
+surface::Refined2 refine_tree(const IsoGrid<2>& g, const surface::RefineOptions& o) { return surface::refine_2d(g, o); }
+std::size_t surface_size(const surface::Refined& rf) { return rf.surface.tris.size(); }
+std::size_t surface_size(const surface::Refined2& rf) { return rf.surface.segments.size(); }
+fill::LatticeTets fill_tree(const surface::Refined& rf, const MeshOptions& o) {
+  return fill::fill_octree(rf.tree, rf.analysis, o.background, o.keep_background);
+}
+fill::LatticeTris fill_tree(const surface::Refined2& rf, const MeshOptions& o) {
+  return fill::fill_quadtree(rf.tree, rf.analysis, o.background, o.keep_background);
+}
+auto& cells_of(fill::LatticeTets& m) { return m.tets; }
+auto& cells_of(fill::LatticeTris& m) { return m.tris; }
+decimate::Stats decimate_mesh(fill::LatticeTets& m, const IsoGrid<3>& iso, const surface::Refined& rf,
+                              const std::vector<detail::ImageFace<3>>& faces, const decimate::Options& o) {
+  const decimate::Input in{&iso, &rf.rooted, &rf.tree, &faces};
+  return decimate::decimate(m, in, o);
+}
+decimate::Stats decimate_mesh(fill::LatticeTris& m, const IsoGrid<2>& iso, const surface::Refined2& rf,
+                              const std::vector<detail::ImageFace<2>>& faces, const decimate::Options& o) {
+  const decimate::Input2 in{&iso, &rf.rooted, &faces};
+  return decimate::decimate_2d(m, in, o);
+}
+// A mirrored frame turns positive lattice orientation negative in the world.
+void reorient(std::array<std::int32_t, 4>& c) { std::swap(c[2], c[3]); }
+void reorient(std::array<std::int32_t, 3>& c) { std::swap(c[1], c[2]); }
+template <int D>
+bool mirrored(const Frame<D>& f) {
+  const auto& M = f.direction;
+  if constexpr (D == 2)
+    return M[0] * M[3] - M[1] * M[2] < 0;
+  else
+    return M[0] * (M[4] * M[8] - M[5] * M[7]) - M[1] * (M[3] * M[8] - M[5] * M[6]) + M[2] * (M[3] * M[7] - M[4] * M[6]) < 0;
+}
 
-Result<MeshResult> make_mesh(const Image3& image, const MeshOptions& opt) {
-  return catch_failure("mesh", [&]() -> Result<MeshResult> {
+template <int D>
+Result<MeshResultOf<D>> mesh_image(const LabelImage<D>& image, const MeshOptions& opt) {
+  return catch_failure("mesh", [&]() -> Result<MeshResultOf<D>> {
+    const double bound = D == 3 ? kFillDihedralBound : kFillAngleBound2D;
     if (opt.h_im < 0 || opt.h_mi < 0) return Error{"mesh: Hausdorff bounds must be >= 0"};
-    if (opt.angle > kFillDihedralBound + 1e-9)
-      return Error{fmt::format("mesh: --angle {:g} is above the guaranteed bound {:.2f}° of the fill stencils", opt.angle,
-                               kFillDihedralBound)};
-    MeshResult out;
+    if (opt.angle > bound + 1e-9)
+      return Error{fmt::format("mesh: --angle {:g} is above the guaranteed bound {:.2f}° of the {}D fill stencils", opt.angle,
+                               bound, D)};
+    MeshResultOf<D> out;
     double t = now();
-    const IsoGrid<3> iso = make_iso_grid(image);
+    const IsoGrid<D> iso = make_iso_grid(image);
     surface::RefineOptions ro;
     const double unit = opt.mm ? iso.cell : 1.0;
     ro.h_im = opt.h_im / unit;
     ro.h_mi = opt.h_mi / unit;
     ro.background = opt.background;
     ro.progress = opt.progress;
-    surface::Refined rf = surface::refine(iso, ro);
-    out.octree = summarise_octree(rf);
-    out.surface_facets = static_cast<std::int64_t>(rf.surface.tris.size());
+    auto rf = refine_tree(iso, ro);
+    out.octree = surface::summarise_tree(rf);
+    out.surface_facets = static_cast<std::int64_t>(surface_size(rf));
     out.seconds.emplace_back("refine", now() - t);
     t = now();
     if (opt.progress) opt.progress("fill", 0.0);
-    fill::LatticeTets lt = fill::fill_octree(rf.tree, rf.analysis, opt.background, opt.keep_background);
-    out.filled_cells = static_cast<std::int64_t>(lt.tets.size());
+    auto lt = fill_tree(rf, opt);
+    out.filled_cells = static_cast<std::int64_t>(cells_of(lt).size());
     out.filled_points = static_cast<std::int64_t>(lt.points.size());
     out.seconds.emplace_back("fill", now() - t);
     // Only the tree is needed from here on.
@@ -55,30 +90,26 @@ Result<MeshResult> make_mesh(const Image3& image, const MeshOptions& opt) {
       if (opt.progress) opt.progress("decimate", 0.0);
       const auto lab = detail::grid_labels(iso);
       const auto faces = detail::image_faces(iso, lab, opt.background);
-      decimate::Input di{&iso, &rf.rooted, &rf.tree, &faces};
       decimate::Options dop;
       dop.angle = opt.angle;
       dop.h_im = ro.h_im;
       dop.h_mi = ro.h_mi;
       dop.background = opt.background;
       if (opt.progress) dop.progress = [&](double f) { opt.progress("decimate", f); };
-      const decimate::Stats ds = decimate::decimate(lt, di, dop);
+      const decimate::Stats ds = decimate_mesh(lt, iso, rf, faces, dop);
       out.decimation = {ds.attempts, ds.accepted, ds.rejected_stratum, ds.rejected_link, ds.rejected_quality,
                         ds.rejected_mesh_to_image, ds.rejected_image_to_mesh, ds.rejected_manifold, ds.rejected_embedding, ds.passes};
       out.seconds.emplace_back("decimate", now() - t);
     }
     t = now();
-    Mesh<3>& m = out.mesh;
+    Mesh<D>& m = out.mesh;
     m.frame = image.frame;
     m.points.resize(lt.points.size());
     for (std::size_t i = 0; i < lt.points.size(); ++i) m.points[i] = iso.u_to_world(rf.rooted.to_u(lt.points[i]));
-    m.cells = lt.tets;
+    m.cells = cells_of(lt);
     m.labels.assign(lt.labels.begin(), lt.labels.end());
-    // A mirrored frame turns positive lattice orientation into negative world orientation.
-    const auto& D = image.frame.direction;
-    const double det = D[0] * (D[4] * D[8] - D[5] * D[7]) - D[1] * (D[3] * D[8] - D[5] * D[6]) + D[2] * (D[3] * D[7] - D[4] * D[6]);
-    if (det < 0)
-      for (auto& c : m.cells) std::swap(c[2], c[3]);
+    if (mirrored(image.frame))
+      for (auto& c : m.cells) reorient(c);
     std::map<std::int32_t, std::int64_t> per;
     for (auto l : m.labels) ++per[l];
     out.cells_per_material.assign(per.begin(), per.end());
@@ -100,101 +131,10 @@ Result<MeshResult> make_mesh(const Image3& image, const MeshOptions& opt) {
   });
 }
 
-namespace {
-OctreeSummary summarise_quadtree(const surface::Refined2& rf) {
-  OctreeSummary s;
-  s.rounds = rf.stats.rounds;
-  s.leaves = static_cast<std::int64_t>(rf.tree.size());
-  s.leaves_per_level.assign(static_cast<std::size_t>(rf.tree.root_level) + 1, 0);
-  for (auto l : rf.tree.levels) ++s.leaves_per_level[l];
-  for (const auto& ls : rf.analysis.leaf_labels) s.two_material_leaves += ls.n == 2;
-  const auto& r = rf.stats.reasons;
-  s.split_materials = rf.stats.material_splits + r.materials;
-  s.split_manifold = r.manifold;
-  s.split_faces = r.faces;
-  s.split_cycle = r.cycle;
-  s.split_fidelity = rf.stats.fidelity_splits;
-  s.split_balance = rf.stats.balance_splits;
-  s.split_verification = rf.stats.verification_splits;
-  s.root_level = rf.tree.root_level;
-  for (int a = 0; a < 2; ++a) s.root_origin[static_cast<std::size_t>(a)] = rf.rooted.origin[a];
-  return s;
-}
 }  // namespace
 
-Result<MeshResult2> make_mesh(const Image2& image, const MeshOptions& opt) {
-  return catch_failure("mesh", [&]() -> Result<MeshResult2> {
-    if (opt.h_im < 0 || opt.h_mi < 0) return Error{"mesh: Hausdorff bounds must be >= 0"};
-    if (opt.angle > kFillAngleBound2D + 1e-9)
-      return Error{fmt::format("mesh: --angle {:g} is above the guaranteed bound {:.0f}° of the 2D fill stencils", opt.angle,
-                               kFillAngleBound2D)};
-    MeshResult2 out;
-    double t = now();
-    const IsoGrid<2> iso = make_iso_grid(image);
-    surface::RefineOptions ro;
-    const double unit = opt.mm ? iso.cell : 1.0;
-    ro.h_im = opt.h_im / unit;
-    ro.h_mi = opt.h_mi / unit;
-    ro.background = opt.background;
-    ro.progress = opt.progress;
-    surface::Refined2 rf = surface::refine_2d(iso, ro);
-    out.octree = summarise_quadtree(rf);
-    out.surface_facets = static_cast<std::int64_t>(rf.surface.segments.size());
-    out.seconds.emplace_back("refine", now() - t);
-    t = now();
-    if (opt.progress) opt.progress("fill", 0.0);
-    fill::LatticeTris lt = fill::fill_quadtree(rf.tree, rf.analysis, opt.background, opt.keep_background);
-    out.filled_cells = static_cast<std::int64_t>(lt.tris.size());
-    out.filled_points = static_cast<std::int64_t>(lt.points.size());
-    out.seconds.emplace_back("fill", now() - t);
-    if (opt.decimate) {
-      t = now();
-      if (opt.progress) opt.progress("decimate", 0.0);
-      const auto lab = detail::grid_labels(iso);
-      const auto faces = detail::image_faces(iso, lab, opt.background);
-      decimate::Input2 di{&iso, &rf.rooted, &faces};
-      decimate::Options dop;
-      dop.angle = opt.angle;
-      dop.h_im = ro.h_im;
-      dop.h_mi = ro.h_mi;
-      dop.background = opt.background;
-      if (opt.progress) dop.progress = [&](double f) { opt.progress("decimate", f); };
-      const decimate::Stats ds = decimate::decimate_2d(lt, di, dop);
-      out.decimation = {ds.attempts, ds.accepted, ds.rejected_stratum, ds.rejected_link, ds.rejected_quality,
-                        ds.rejected_mesh_to_image, ds.rejected_image_to_mesh, ds.rejected_manifold, ds.rejected_embedding, ds.passes};
-      out.seconds.emplace_back("decimate", now() - t);
-    }
-    t = now();
-    Mesh<2>& m = out.mesh;
-    m.frame = image.frame;
-    m.points.resize(lt.points.size());
-    for (std::size_t i = 0; i < lt.points.size(); ++i) m.points[i] = iso.u_to_world(rf.rooted.to_u(lt.points[i]));
-    m.cells = lt.tris;
-    m.labels.assign(lt.labels.begin(), lt.labels.end());
-    // A mirrored frame turns counter-clockwise lattice triangles clockwise in the world.
-    const auto& Dm = image.frame.direction;
-    if (Dm[0] * Dm[3] - Dm[1] * Dm[2] < 0)
-      for (auto& c : m.cells) std::swap(c[1], c[2]);
-    std::map<std::int32_t, std::int64_t> per;
-    for (auto l : m.labels) ++per[l];
-    out.cells_per_material.assign(per.begin(), per.end());
-    out.seconds.emplace_back("output", now() - t);
-    if (opt.verify) {
-      t = now();
-      if (opt.progress) opt.progress("verify", 0.0);
-      CheckOptions co;
-      co.angle = opt.angle;
-      co.h_im = opt.h_im;
-      co.h_mi = opt.h_mi;
-      co.mm = opt.mm;
-      co.background = opt.background;
-      out.verification = check_mesh(image, m, co);
-      out.seconds.emplace_back("verify", now() - t);
-    }
-    out.peak_rss_kb = peak_rss_kb();
-    return out;
-  });
-}
+Result<MeshResult> make_mesh(const Image3& image, const MeshOptions& opt) { return mesh_image(image, opt); }
+Result<MeshResult2> make_mesh(const Image2& image, const MeshOptions& opt) { return mesh_image(image, opt); }
 
 template <int D>
 nlohmann::json to_json(const MeshResultOf<D>& r, const MeshOptions& o) {

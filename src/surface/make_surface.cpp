@@ -5,30 +5,9 @@
 #include "hord/surface.hpp"
 #include "io/mesh_io_impl.hpp"
 #include "surface/refine.hpp"
+#include "surface/tree_summary.hpp"
 
 namespace hord {
-
-OctreeSummary summarise_octree(const surface::Refined& rf) {
-  OctreeSummary s;
-  s.rounds = rf.stats.rounds;
-  s.leaves = static_cast<std::int64_t>(rf.tree.size());
-  s.leaves_per_level.assign(static_cast<std::size_t>(rf.tree.root_level) + 1, 0);
-  for (auto l : rf.tree.levels) ++s.leaves_per_level[l];
-  for (const auto& ls : rf.analysis.leaf_labels) s.two_material_leaves += ls.n == 2;
-  const auto& r = rf.stats.reasons;
-  s.split_materials = rf.stats.material_splits + r.materials;
-  s.split_manifold = r.manifold;
-  s.split_interface = r.interface_disk;
-  s.split_edges = r.edges;
-  s.split_faces = r.faces;
-  s.split_cycle = r.cycle;
-  s.split_fidelity = rf.stats.fidelity_splits;
-  s.split_balance = rf.stats.balance_splits;
-  s.split_verification = rf.stats.verification_splits;
-  s.root_level = rf.tree.root_level;
-  for (int a = 0; a < 3; ++a) s.root_origin[static_cast<std::size_t>(a)] = rf.rooted.origin[a];
-  return s;
-}
 
 Result<SurfaceResult> make_surface(const Image3& image, const SurfaceOptions& opt) {
   return catch_failure("surface", [&]() -> Result<SurfaceResult> {
@@ -42,7 +21,7 @@ Result<SurfaceResult> make_surface(const Image3& image, const SurfaceOptions& op
     ro.progress = opt.progress;
     const surface::Refined rf = surface::refine(iso, ro);
     SurfaceResult out;
-    out.octree = summarise_octree(rf);
+    out.octree = surface::summarise_tree(rf);
     out.seconds = rf.stats.seconds;
     const auto& S = rf.surface;
     out.surface.points.resize(S.points.size());

@@ -12,6 +12,7 @@
 #include "check/boundary_elements.hpp"
 #include "check/distance_engine.hpp"
 #include "surface/fidelity_splits.hpp"
+#include "surface/verification_splits.hpp"
 #include "check/validity.hpp"
 #include "fill/fill.hpp"
 #include "hord/error.hpp"
@@ -149,22 +150,7 @@ std::size_t topology_splits(const Refined& rf, const TopologyInvariants& image_t
   const auto nb = facet_neighbors<3>(m.points.size(), m.cells, &vc);
   const TopologyInvariants mt = mesh_topology(m, rf.rooted.background, &vc, &nb);
   if (compare_topology(image_topo, mt).empty()) return 0;
-  // Materials whose invariants differ.
-  std::set<std::int32_t> bad;
-  std::map<std::int32_t, const MaterialTopology*> im, me;
-  for (const auto& x : image_topo.materials) im[x.label] = &x;
-  for (const auto& x : mt.materials) me[x.label] = &x;
-  for (const auto& [l, x] : im)
-    if (!me.count(l) || !(x->region == me[l]->region) || !(x->boundary == me[l]->boundary)) bad.insert(l);
-  for (const auto& [l, x] : me)
-    if (!im.count(l)) bad.insert(l);
-  std::map<std::pair<std::int32_t, std::int32_t>, const InterfaceTopology*> ii, mi;
-  for (const auto& x : image_topo.interfaces) ii[{x.a, x.b}] = &x;
-  for (const auto& x : mt.interfaces) mi[{x.a, x.b}] = &x;
-  for (const auto& [k, x] : ii)
-    if (!mi.count(k) || !(x->complex == mi[k]->complex)) bad.insert(k.first), bad.insert(k.second);
-  for (const auto& [k, x] : mi)
-    if (!ii.count(k)) bad.insert(k.first), bad.insert(k.second);
+  std::set<std::int32_t> bad = mismatched_labels(image_topo, mt);
   bad.erase(rf.rooted.background);
   // Per bad material: vertices where its boundary complex is singular in the mesh.
   std::vector<octree::Lattice<3>> points;
@@ -208,30 +194,9 @@ std::size_t topology_splits(const Refined& rf, const TopologyInvariants& image_t
       ++n;
     }
   };
-  for (const auto& p : points)
-    for (int c = 0; c < 8; ++c) {
-      // Leaves whose closed cube holds p: the voxels touching it.
-      octree::Point<3> q{};
-      bool ok = true;
-      for (int a = 0; a < 3; ++a) {
-        const int lo = p[a] % 2 == 0 ? p[a] / 2 - 1 : (p[a] - 1) / 2;
-        const int span = p[a] % 2 == 0 ? 2 : 1;
-        const int bit = (c >> a) & 1;
-        if (bit >= span) ok = false;
-        q[a] = lo + bit;
-      }
-      if (ok) mark(rf.tree.find_or_none(q));
-    }
-  if (n == 0) {
-    // No singular point explains it: refine every leaf carrying a bad material's surface.
-    for (std::size_t i = 0; i < rf.tree.size(); ++i) {
-      const auto& ls = rf.analysis.leaf_labels[i];
-      if (ls.n == 2 && (bad.count(ls.a) || bad.count(ls.b))) mark(static_cast<std::int64_t>(i));
-    }
-    for (std::size_t t = 0; t < rf.surface.tris.size(); ++t)
-      if (bad.count(rf.surface.sides[t][0]) || bad.count(rf.surface.sides[t][1]))
-        for (auto leaf : rf.surface.owners[t]) mark(leaf);
-  }
+  for (const auto& p : points) mark_leaves_at<3>(rf.tree, p, mark);
+  // No singular point explains it: refine every leaf carrying a bad material's surface.
+  if (n == 0) mark_leaves_of_labels(rf.analysis.leaf_labels, rf.surface.sides, rf.surface.owners, bad, mark);
   return n;
 }
 

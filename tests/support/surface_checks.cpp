@@ -1,5 +1,10 @@
 #include "surface_checks.hpp"
 
+#include <gtest/gtest.h>
+
+#include <iostream>
+#include "hord/surface.hpp"
+
 #include <fmt/format.h>
 #include <fmt/ranges.h>
 
@@ -110,6 +115,18 @@ SurfaceCheck check_surface(const Image3& image, const InterfaceMesh<3>& S, Label
   for (const auto& [k, c] : mesh_inv)
     if (!image_inv.count(k)) r.topology_mismatches.push_back(fmt::format("{}|{}: only in the surface", k.first, k.second));
   return r;
+}
+
+void expect_surface_good(const Image3& im, double h, const std::string& what, bool print) {
+  SurfaceOptions o;
+  o.h_im = o.h_mi = h;
+  auto r = make_surface(im, o);
+  ASSERT_TRUE(r.ok()) << what << ": " << r.error();
+  const auto c = check_surface(im, r->surface);
+  EXPECT_TRUE(c.ok(h, 0.01)) << what << " H=" << h << ": " << c.summary();
+  if (print)
+    std::cout << what << " H=" << h << ": " << r->octree.leaves << " leaves, " << r->surface.facets.size()
+              << " triangles, h(M,I) <= " << c.h_mi << ", h(I,M) <= " << c.h_im << "\n";
 }
 
 }  // namespace hord::test

@@ -26,4 +26,8 @@ struct SurfaceCheck {
 SurfaceCheck check_surface(const Image3& image, const InterfaceMesh<3>& surface, Label background = 0,
                            double tolerance = 0.01);
 
+// make_surface at bound h (both sides), then check_surface must pass; a gtest
+// failure names `what`. With `print`, one line of leaves, triangles, distances.
+void expect_surface_good(const Image3& image, double h, const std::string& what, bool print = false);
+
 }  // namespace hord::test
