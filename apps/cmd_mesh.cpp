@@ -114,6 +114,9 @@ int mesh_and_write(const LabelImage<D>& im, const MeshArgs& a, std::chrono::stea
   std::cout << "time:";
   for (const auto& [st, t] : r->seconds) std::cout << fmt::format(" {} {:.2f}s", st, t);
   std::cout << fmt::format(" (total {:.2f}s, peak memory {:.0f} MB)\n", total, static_cast<double>(r->peak_rss_kb) / 1024.0);
+  std::cout << "peak memory after each stage:";
+  for (const auto& [st, kb] : r->peak_rss_kb_after) std::cout << fmt::format(" {} {:.0f} MB", st, static_cast<double>(kb) / 1024.0);
+  std::cout << "\n";
   if (!a.report.empty()) {
     auto j = to_json(*r, o);
     j["seconds_total"] = total;

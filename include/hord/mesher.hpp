@@ -49,6 +49,7 @@ struct MeshResultOf {
   std::vector<std::pair<std::string, double>> seconds;
   std::optional<CheckReport> verification;  // with verify
   std::int64_t peak_rss_kb = 0;
+  std::vector<std::pair<std::string, std::int64_t>> peak_rss_kb_after;  // peak memory so far, after each stage
 };
 using MeshResult = MeshResultOf<3>;
 using MeshResult2 = MeshResultOf<2>;

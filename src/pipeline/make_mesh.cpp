@@ -55,6 +55,14 @@ bool mirrored(const Frame<D>& f) {
     return M[0] * (M[4] * M[8] - M[5] * M[7]) - M[1] * (M[3] * M[8] - M[5] * M[6]) + M[2] * (M[3] * M[7] - M[4] * M[6]) < 0;
 }
 
+// Records a stage's time and the process's peak memory so far (the peak is
+// monotone: the first stage whose value jumps is the one that needed it).
+template <int D>
+void stage_done(MeshResultOf<D>& out, const char* stage, double started) {
+  out.seconds.emplace_back(stage, now() - started);
+  out.peak_rss_kb_after.emplace_back(stage, peak_rss_kb());
+}
+
 template <int D>
 Result<MeshResultOf<D>> mesh_image(const LabelImage<D>& image, const MeshOptions& opt) {
   return catch_failure("mesh", [&]() -> Result<MeshResultOf<D>> {
@@ -75,13 +83,13 @@ Result<MeshResultOf<D>> mesh_image(const LabelImage<D>& image, const MeshOptions
     auto rf = refine_tree(iso, ro);
     out.octree = surface::summarise_tree(rf);
     out.surface_facets = static_cast<std::int64_t>(surface_size(rf));
-    out.seconds.emplace_back("refine", now() - t);
+    stage_done(out, "refine", t);
     t = now();
     if (opt.progress) opt.progress("fill", 0.0);
     auto lt = fill_tree(rf, opt);
     out.filled_cells = static_cast<std::int64_t>(cells_of(lt).size());
     out.filled_points = static_cast<std::int64_t>(lt.points.size());
-    out.seconds.emplace_back("fill", now() - t);
+    stage_done(out, "fill", t);
     // Only the tree is needed from here on.
     rf.analysis = {};
     rf.surface = {};
@@ -99,7 +107,7 @@ Result<MeshResultOf<D>> mesh_image(const LabelImage<D>& image, const MeshOptions
       const decimate::Stats ds = decimate_mesh(lt, iso, rf, faces, dop);
       out.decimation = {ds.attempts, ds.accepted, ds.rejected_stratum, ds.rejected_link, ds.rejected_quality,
                         ds.rejected_mesh_to_image, ds.rejected_image_to_mesh, ds.rejected_manifold, ds.rejected_embedding, ds.passes};
-      out.seconds.emplace_back("decimate", now() - t);
+      stage_done(out, "decimate", t);
     }
     t = now();
     Mesh<D>& m = out.mesh;
@@ -113,7 +121,7 @@ Result<MeshResultOf<D>> mesh_image(const LabelImage<D>& image, const MeshOptions
     std::map<std::int32_t, std::int64_t> per;
     for (auto l : m.labels) ++per[l];
     out.cells_per_material.assign(per.begin(), per.end());
-    out.seconds.emplace_back("output", now() - t);
+    stage_done(out, "output", t);
     if (opt.verify) {
       t = now();
       if (opt.progress) opt.progress("verify", 0.0);
@@ -124,7 +132,7 @@ Result<MeshResultOf<D>> mesh_image(const LabelImage<D>& image, const MeshOptions
       co.mm = opt.mm;
       co.background = opt.background;
       out.verification = check_mesh(image, m, co);
-      out.seconds.emplace_back("verify", now() - t);
+      stage_done(out, "verify", t);
     }
     out.peak_rss_kb = peak_rss_kb();
     return out;
@@ -161,6 +169,7 @@ nlohmann::json to_json(const MeshResultOf<D>& r, const MeshOptions& o) {
   j[std::string(cells) + "_per_material"] = per;
   for (const auto& [st, t] : r.seconds) j["seconds"][st] = t;
   j["peak_rss_kb"] = r.peak_rss_kb;
+  for (const auto& [st, kb] : r.peak_rss_kb_after) j["peak_rss_kb_after"][st] = kb;
   if (r.verification) j["verification"] = to_json(*r.verification);
   return j;
 }
