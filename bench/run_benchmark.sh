@@ -160,6 +160,8 @@ def load(name):
         return None
 
 def fmt_h(h):
+    if h and h.get("infinite"):
+        return "∞ (a material is missing)"
     if not h or not h.get("defined", True) or h.get("hi_voxels") is None:
         return "n/a"
     return f"{h['hi_voxels']:.2f}"
