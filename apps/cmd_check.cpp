@@ -78,12 +78,7 @@ Register reg([](CLI::App& app, Context& ctx) {
       return;
     }
     if (!a->slice.empty()) {
-      if (!std::holds_alternative<Image3>(im.value())) {
-        ctx.result = fail(a->image + ": --slice needs a 3D image");
-        return;
-      }
-      auto spec = parse_slice(a->slice);
-      auto sl = spec ? extract_slice(std::get<Image3>(im.value()), spec->first, spec->second) : Result<Image2>(Error{spec.error()});
+      auto sl = slice_from_spec(im.value(), a->slice);
       if (!sl) {
         ctx.result = fail(a->image + ": " + sl.error());
         return;

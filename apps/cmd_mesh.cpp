@@ -39,10 +39,7 @@ int run(const MeshArgs& a) {
   auto any = read_label_image(a.input);
   if (!any) return fail(any.error());
   if (!a.slice.empty()) {
-    if (!std::holds_alternative<Image3>(any.value())) return fail(a.input + ": --slice needs a 3D image");
-    auto spec = parse_slice(a.slice);
-    if (!spec) return fail(a.input + ": " + spec.error());
-    auto sl = extract_slice(std::get<Image3>(any.value()), spec->first, spec->second);
+    auto sl = slice_from_spec(any.value(), a.slice);
     if (!sl) return fail(a.input + ": " + sl.error());
     return mesh_and_write<2>(*sl, a, t0);
   }

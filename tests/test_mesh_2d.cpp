@@ -46,10 +46,6 @@ std::string failures(const CheckReport& r) {
   return s;
 }
 
-void expect_guarantees(const Image2& im, double h, double angle, bool decimate, const std::string& what) {
-  test::expect_mesh_guarantees(im, h, angle, decimate, what);
-}
-
 Image2 phantom2(const std::string& name, int size = 0) {
   auto p = make_phantom(name, size);
   EXPECT_TRUE(p.ok()) << p.error();
@@ -103,7 +99,7 @@ TEST(Fill2D, StencilEnumerationProves45Degrees) {
   }
   EXPECT_GT(equal, 0);  // the bound is attained
   EXPECT_EQ(triangles, 16 * 4 + 32);
-  EXPECT_EQ(fill::kFillAngleBound2, kFillAngleBound2D);
+  EXPECT_EQ(kFillAngleBound2D, 45.0);  // the bound --angle accepts is the one enumerated here
 }
 
 // The fill of real quadtrees only ever produces those stencils: every triangle
@@ -141,8 +137,8 @@ TEST(Mesh2D, PhantomsAllBoundsAndAngles) {
   for (const char* name : {"disk_hole", "brain", "letters", "voronoi2d", "corners2d"}) {
     const Image2 im = phantom2(name);
     for (double h : {0.0, 1.0, 2.0}) {
-      expect_guarantees(im, h, 19.47, false, name);
-      for (double a : {10.0, 19.47, 30.0, 45.0}) expect_guarantees(im, h, a, true, name);
+      test::expect_mesh_guarantees(im, h, 19.47, false, name);
+      for (double a : {10.0, 19.47, 30.0, 45.0}) test::expect_mesh_guarantees(im, h, a, true, name);
     }
   }
 }
@@ -164,9 +160,9 @@ TEST(Mesh2D, RandomImagesPropertyTest) {
     const Image2 im = random_image(seed, 28, 2 + static_cast<int>(seed % 3));
     const double h = static_cast<double>(seed % 3);
     const std::string what = "random seed " + std::to_string(seed);
-    expect_guarantees(im, h, 19.47, false, what);
-    expect_guarantees(im, h, 19.47, true, what);
-    expect_guarantees(im, h, 30.0, true, what);
+    test::expect_mesh_guarantees(im, h, 19.47, false, what);
+    test::expect_mesh_guarantees(im, h, 19.47, true, what);
+    test::expect_mesh_guarantees(im, h, 30.0, true, what);
   }
 }
 
@@ -178,7 +174,7 @@ TEST(Mesh2D, AnisotropicMirroredFrame) {
   im.frame.spacing = {0.5, 1.25};
   im.frame.origin = {10.0, -3.0};
   im.frame.direction = {-1.0, 0.0, 0.0, 1.0};
-  expect_guarantees(im, 1.0, 19.47, true, "anisotropic brain");
+  test::expect_mesh_guarantees(im, 1.0, 19.47, true, "anisotropic brain");
 }
 
 TEST(Mesh2D, SameMeshForOneAndTwoThreads) {

@@ -4,6 +4,7 @@
 
 #include "hord/error.hpp"
 #include "hord/image.hpp"
+#include "hord/image_io.hpp"
 
 namespace hord {
 
@@ -17,5 +18,8 @@ Result<Image2> extract_slice(const Image3& image, int axis, std::int64_t index);
 
 // Parses "x=K", "y=K" or "z=K" (axis 0, 1, 2 of the image's index space).
 Result<std::pair<int, std::int64_t>> parse_slice(const std::string& spec);
+
+// parse_slice then extract_slice; a 2D image is an error.
+Result<Image2> slice_from_spec(const AnyImage& image, const std::string& spec);
 
 }  // namespace hord

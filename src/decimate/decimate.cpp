@@ -11,6 +11,7 @@
 #include <unordered_map>
 
 #include "check/distance_engine.hpp"
+#include "decimate/compact.hpp"
 #include "decimate/vertex_lists.hpp"
 #include "check/validity.hpp"
 #include "geometry/intersect.hpp"
@@ -59,6 +60,15 @@ std::int64_t orient64(const std::array<L3, 4>& p) {
   const std::int64_t vx = p[2][0] - p[0][0], vy = p[2][1] - p[0][1], vz = p[2][2] - p[0][2];
   const std::int64_t wx = p[3][0] - p[0][0], wy = p[3][1] - p[0][1], wz = p[3][2] - p[0][2];
   return ux * (vy * wz - vz * wy) - uy * (vx * wz - vz * wx) + uz * (vx * wy - vy * wx);
+}
+
+// The two vertices of tetrahedron c (holding a and b) off the edge ab.
+std::array<std::int32_t, 2> off_edge(const std::array<std::int32_t, 4>& c, std::int32_t a, std::int32_t b) {
+  std::array<std::int32_t, 2> o{};
+  int k = 0;
+  for (auto w : c)
+    if (w != a && w != b) o[static_cast<std::size_t>(k++)] = w;
+  return o;
 }
 
 // ------------------------------------------------------------------ the mesh
@@ -264,10 +274,7 @@ bool tet_link_ok(const State& s, std::int32_t a, std::int32_t b, const std::vect
   for (auto t : ta) {
     const auto& c = s.tets[static_cast<std::size_t>(t)];
     if (std::find(c.begin(), c.end(), b) == c.end()) continue;
-    std::int32_t o[2];
-    int k = 0;
-    for (auto w : c)
-      if (w != a && w != b) o[k++] = w;
+    const auto o = off_edge(c, a, b);
     lv.push_back(o[0]);
     lv.push_back(o[1]);
     le.push_back(k2(o[0], o[1]));
@@ -914,10 +921,7 @@ struct Decimator {
       for (auto t : ta) {
         const auto& c = s.tets[static_cast<std::size_t>(t)];
         if (std::find(c.begin(), c.end(), b) == c.end()) continue;
-        std::int32_t o[2];
-        int k = 0;
-        for (auto w : c)
-          if (w != a && w != b) o[k++] = w;
+        const auto o = off_edge(c, a, b);
         const std::int32_t l = s.lab[static_cast<std::size_t>(t)];
         auto across = [&](const std::vector<Face>& fv) {
           for (const auto& f : fv)
@@ -1152,19 +1156,8 @@ struct Decimator {
   }
 
   void compact(fill::LatticeTets& m) const {
-    std::vector<std::int32_t> remap(s.pts.size(), -1);
     fill::LatticeTets out;
-    for (std::size_t t = 0; t < s.tets.size(); ++t) {
-      if (!s.alive[t]) continue;
-      std::array<std::int32_t, 4> c{};
-      for (int k = 0; k < 4; ++k) {
-        auto& r = remap[static_cast<std::size_t>(s.tets[t][static_cast<std::size_t>(k)])];
-        if (r < 0) r = static_cast<std::int32_t>(out.points.size()), out.points.push_back(s.pts[static_cast<std::size_t>(s.tets[t][static_cast<std::size_t>(k)])]);
-        c[static_cast<std::size_t>(k)] = r;
-      }
-      out.tets.push_back(c);
-      out.labels.push_back(static_cast<Label>(s.lab[t]));
-    }
+    compact_cells(s.pts, s.tets, s.alive, s.lab, out.points, out.tets, out.labels);
     m = std::move(out);
   }
 };

@@ -11,6 +11,7 @@
 #include <unordered_set>
 
 #include "check/distance_engine.hpp"
+#include "decimate/compact.hpp"
 #include "decimate/vertex_lists.hpp"
 #include "geometry/intersect.hpp"
 #include "geometry/predicates.hpp"
@@ -683,20 +684,8 @@ Stats decimate_2d(fill::LatticeTris& mesh, const Input2& input, const Options& o
   d.setup_outer();
   if (options.progress) options.progress(0.1);
   d.run();
-  // Compact.
-  std::vector<std::int32_t> remap(d.pts.size(), -1);
   fill::LatticeTris out;
-  for (std::size_t t = 0; t < d.tris.size(); ++t) {
-    if (!d.alive_tri[t]) continue;
-    std::array<std::int32_t, 3> c{};
-    for (int k = 0; k < 3; ++k) {
-      auto& r = remap[static_cast<std::size_t>(d.tris[t][static_cast<std::size_t>(k)])];
-      if (r < 0) r = static_cast<std::int32_t>(out.points.size()), out.points.push_back(d.pts[static_cast<std::size_t>(d.tris[t][static_cast<std::size_t>(k)])]);
-      c[static_cast<std::size_t>(k)] = r;
-    }
-    out.tris.push_back(c);
-    out.labels.push_back(static_cast<Label>(d.lab[t]));
-  }
+  compact_cells(d.pts, d.tris, d.alive_tri, d.lab, out.points, out.tris, out.labels);
   mesh = std::move(out);
   return d.st;
 }

@@ -4,7 +4,7 @@
 // same way for both of its leaves, so the mesh is conforming, and its
 // interfaces are exactly the surface of analysis_2d. Every triangle is a right
 // isosceles triangle (a corner or side midpoint of the leaf, the next one, the
-// centre): the minimum angle is 45° (kFillAngleBound2).
+// centre): the minimum angle is 45° (kFillAngleBound2D in hord/mesher.hpp).
 #pragma once
 #include <array>
 #include <vector>
@@ -12,8 +12,6 @@
 #include "surface/analysis_2d.hpp"
 
 namespace hord::fill {
-
-inline constexpr double kFillAngleBound2 = 45.0;
 
 struct LatticeTris {
   std::vector<octree::Lattice<2>> points;          // half-pixel lattice, root-local

@@ -53,4 +53,11 @@ Result<std::pair<int, std::int64_t>> parse_slice(const std::string& spec) {
   return std::pair<int, std::int64_t>{spec[0] - 'x', static_cast<std::int64_t>(k)};
 }
 
+Result<Image2> slice_from_spec(const AnyImage& image, const std::string& spec) {
+  if (!std::holds_alternative<Image3>(image)) return Error{"--slice needs a 3D image"};
+  auto p = parse_slice(spec);
+  if (!p) return Error{p.error()};
+  return extract_slice(std::get<Image3>(image), p->first, p->second);
+}
+
 }  // namespace hord

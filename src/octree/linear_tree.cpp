@@ -92,34 +92,6 @@ void for_each_neighbour_probe(const LinearTree<D>& t, std::size_t i, F&& f) {
 }  // namespace
 
 template <int D>
-std::size_t balance(LinearTree<D>& tree) {
-  std::size_t total = 0;
-  while (true) {
-    std::vector<char> split(tree.size(), 0);
-    std::atomic<bool> any{false};
-    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, tree.size(), 1024), [&](const auto& r) {
-      for (std::size_t i = r.begin(); i != r.end(); ++i) {
-        const int l = tree.levels[i];
-        for_each_neighbour_probe<D>(tree, i, [&](const Point<D>& p) {
-          const std::size_t j = tree.find_near(p, i);
-          if (tree.levels[j] > l + 1) {
-            // Several threads may mark the same leaf; a relaxed byte store is enough.
-            __atomic_store_n(&split[j], 1, __ATOMIC_RELAXED);
-            any.store(true, std::memory_order_relaxed);
-          }
-        });
-      }
-    });
-    if (!any) break;
-    std::size_t n = 0;
-    for (char c : split) n += c != 0;
-    total += n;
-    tree = split_leaves(tree, split);
-  }
-  return total;
-}
-
-template <int D>
 std::size_t balance_after_split(LinearTree<D>& tree, std::vector<char>& fresh) {
   std::size_t total = 0;
   while (true) {
@@ -158,6 +130,12 @@ std::size_t balance_after_split(LinearTree<D>& tree, std::vector<char>& fresh) {
     fresh = std::move(next);
   }
   return total;
+}
+
+template <int D>
+std::size_t balance(LinearTree<D>& tree) {
+  std::vector<char> fresh(tree.size(), 1);  // every leaf may violate the balance
+  return balance_after_split(tree, fresh);
 }
 
 template <int D>

@@ -74,12 +74,7 @@ Result<MeshResultOf<D>> mesh_image(const LabelImage<D>& image, const MeshOptions
     MeshResultOf<D> out;
     double t = now();
     const IsoGrid<D> iso = make_iso_grid(image);
-    surface::RefineOptions ro;
-    const double unit = opt.mm ? iso.cell : 1.0;
-    ro.h_im = opt.h_im / unit;
-    ro.h_mi = opt.h_mi / unit;
-    ro.background = opt.background;
-    ro.progress = opt.progress;
+    const surface::RefineOptions ro = surface::refine_options(opt, iso);
     auto rf = refine_tree(iso, ro);
     out.octree = surface::summarise_tree(rf);
     out.surface_facets = static_cast<std::int64_t>(surface_size(rf));

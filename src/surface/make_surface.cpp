@@ -13,12 +13,7 @@ Result<SurfaceResult> make_surface(const Image3& image, const SurfaceOptions& op
   return catch_failure("surface", [&]() -> Result<SurfaceResult> {
     if (opt.h_im < 0 || opt.h_mi < 0) return Error{"surface: Hausdorff bounds must be >= 0"};
     const IsoGrid<3> iso = make_iso_grid(image);
-    surface::RefineOptions ro;
-    const double unit = opt.mm ? iso.cell : 1.0;
-    ro.h_im = opt.h_im / unit;
-    ro.h_mi = opt.h_mi / unit;
-    ro.background = opt.background;
-    ro.progress = opt.progress;
+    const surface::RefineOptions ro = surface::refine_options(opt, iso);
     const surface::Refined rf = surface::refine(iso, ro);
     SurfaceResult out;
     out.octree = surface::summarise_tree(rf);

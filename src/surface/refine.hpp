@@ -41,6 +41,19 @@ struct Refined {
 
 Refined refine(const IsoGrid<3>& grid, const RefineOptions& options);
 
+// The refinement options for user options O (MeshOptions, SurfaceOptions:
+// h_im, h_mi, mm, background, progress): bounds in iso voxels.
+template <class O, int D>
+RefineOptions refine_options(const O& o, const IsoGrid<D>& iso) {
+  RefineOptions ro;
+  const double unit = o.mm ? iso.cell : 1.0;
+  ro.h_im = o.h_im / unit;
+  ro.h_mi = o.h_mi / unit;
+  ro.background = o.background;
+  ro.progress = o.progress;
+  return ro;
+}
+
 // u-space coordinates of a lattice point.
 Vec<3> lattice_to_u(const RootedGrid<3>& g, const Lattice<3>& p);
 

@@ -61,17 +61,7 @@ std::size_t topology_splits(const Refined2& rf, const TopologyInvariants& image_
       if (singular != in_image) points.push_back(p);
     }
   }
-  std::size_t n = 0;
-  auto mark = [&](std::int64_t leaf) {
-    if (leaf >= 0 && rf.tree.levels[static_cast<std::size_t>(leaf)] > 0 && !split[static_cast<std::size_t>(leaf)]) {
-      split[static_cast<std::size_t>(leaf)] = 1;
-      ++n;
-    }
-  };
-  for (const auto& p : points) mark_leaves_at<2>(rf.tree, p, mark);
-  // No singular point explains it: refine every leaf carrying a bad material's surface.
-  if (n == 0) mark_leaves_of_labels(rf.analysis.leaf_labels, rf.surface.sides, rf.surface.owners, bad, mark);
-  return n;
+  return split_around<2>(rf.tree, points, rf.analysis.leaf_labels, rf.surface.sides, rf.surface.owners, bad, split);
 }
 
 }  // namespace
@@ -88,15 +78,10 @@ Refined2 refine_2d(const IsoGrid<2>& grid, const RefineOptions& opt) {
   const TopologyInvariants image_topo = image_topology(grid, opt.background);
   rf.stats.seconds.emplace_back("setup", now() - t0);
   rf.tree = octree::make_root<2>(root_level);
-  while (true) {
-    rf.stats.balance_splits += static_cast<std::int64_t>(octree::balance(rf.tree));
-    std::vector<char> split(rf.tree.size(), 0);
-    std::int64_t n = 0;
-    for (std::size_t i = 0; i < rf.tree.size(); ++i)
-      if (rf.tree.levels[i] > 0 && pyramid.query(rf.tree.anchor(i), rf.tree.levels[i]).n >= 3) split[i] = 1, ++n;
-    if (!n) break;
-    rf.stats.material_splits += n;
-    rf.tree = octree::split_leaves(rf.tree, split);
+  {
+    const auto [materials, balance] = presplit_materials(rf.tree, pyramid);
+    rf.stats.material_splits += materials;
+    rf.stats.balance_splits += balance;
   }
   double t_analysis = 0, t_fidelity = 0, t_verify = 0;
   auto split_and_balance = [&](const std::vector<char>& split) {

@@ -43,4 +43,43 @@ void mark_leaves_of_labels(const std::vector<octree::LabelSet>& leaf_labels, con
       for (auto leaf : owners[t]) mark(leaf);
 }
 
+// Marks for splitting (in `split`, leaves of level > 0 only) the leaves
+// around every point where the boundary complexes differ; if there are none,
+// every leaf carrying a bad label's surface. Returns how many leaves.
+template <int D>
+std::size_t split_around(const octree::LinearTree<D>& tree, const std::vector<octree::Lattice<D>>& points,
+                         const std::vector<octree::LabelSet>& leaf_labels, const std::vector<std::array<Label, 2>>& sides,
+                         const std::vector<std::array<std::int64_t, 2>>& owners, const std::set<std::int32_t>& bad,
+                         std::vector<char>& split) {
+  std::size_t n = 0;
+  auto mark = [&](std::int64_t leaf) {
+    if (leaf >= 0 && tree.levels[static_cast<std::size_t>(leaf)] > 0 && !split[static_cast<std::size_t>(leaf)]) {
+      split[static_cast<std::size_t>(leaf)] = 1;
+      ++n;
+    }
+  };
+  for (const auto& p : points) mark_leaves_at<D>(tree, p, mark);
+  // No singular point explains it: refine every leaf carrying a bad material's surface.
+  if (n == 0) mark_leaves_of_labels(leaf_labels, sides, owners, bad, mark);
+  return n;
+}
+
+// Pre-split (with 2:1 balance) until no leaf holds three or more labels.
+// Returns {material splits, balance splits}.
+template <int D>
+std::pair<std::int64_t, std::int64_t> presplit_materials(octree::LinearTree<D>& tree, const octree::LabelPyramid<D>& pyramid) {
+  std::int64_t materials = 0, balance = 0;
+  while (true) {
+    balance += static_cast<std::int64_t>(octree::balance(tree));
+    std::vector<char> split(tree.size(), 0);
+    std::int64_t n = 0;
+    for (std::size_t i = 0; i < tree.size(); ++i)
+      if (tree.levels[i] > 0 && pyramid.query(tree.anchor(i), tree.levels[i]).n >= 3) split[i] = 1, ++n;
+    if (!n) break;
+    materials += n;
+    tree = octree::split_leaves(tree, split);
+  }
+  return {materials, balance};
+}
+
 }  // namespace hord::surface
