@@ -17,7 +17,7 @@ struct Args {
   std::string image, mesh, json, plot, label_array, slice;
   std::optional<double> angle, hausdorff, h_im, h_mi;
   double tolerance = 0.01;
-  bool mm = false, native = false, quiet = false, no_topology = false, no_fidelity = false;
+  bool mm = false, native = false, resampled = false, quiet = false, no_topology = false, no_fidelity = false;
   int background = 0;
 };
 
@@ -30,7 +30,7 @@ int run(const LabelImage<D>& image, const Mesh<D>& mesh, const Args& a) {
   o.mm = a.mm;
   o.background = a.background;
   o.tolerance = a.tolerance;
-  o.native = a.native;
+  o.native = !a.resampled;  // --native is the default, kept for old scripts
   o.topology = !a.no_topology;
   o.fidelity = !a.no_fidelity;
   Progress progress(!a.quiet);
@@ -61,7 +61,10 @@ Register reg([](CLI::App& app, Context& ctx) {
   c->add_option("--h-mi", a->h_mi, "required bound on h(M,I)")->excludes(h);
   c->add_flag("--mm", a->mm, "bounds in world units (default: voxels of the smallest spacing)");
   c->add_option("--tolerance", a->tolerance, "Hausdorff bracket width, voxels")->check(CLI::Range(1e-6, 1.0));
-  c->add_flag("--native", a->native, "measure against the native (anisotropic) voxels instead of the isotropic grid");
+  auto* nat = c->add_flag("--native", a->native, "measure against the native (anisotropic) voxels: the default");
+  c->add_flag("--resampled", a->resampled,
+              "measure against the isotropic nearest-neighbour resampling the octree is built on, not the native voxels")
+      ->excludes(nat);
   c->add_option("--background", a->background, "background label");
   c->add_option("--slice", a->slice, "check a 2D mesh against one slice of a 3D image: x=K, y=K or z=K");
   c->add_option("--label-array", a->label_array, "cell array holding the material labels");

@@ -267,9 +267,12 @@ TEST(CheckFrames, AnisotropicAndRotatedImages) {
   const double t = 0.3;
   im.frame.direction = {std::cos(t), -std::sin(t), 0, std::sin(t), std::cos(t), 0, 0, 0, 1};
   const auto mesh = test::voxel_mesh(im);
-  expect_exact(im, mesh, strict(0.0, 10.0), false);  // isotropic grid, ratio 2: same boundary
+  CheckOptions resampled = strict(0.0, 10.0);
+  resampled.native = false;
+  expect_exact(im, mesh, resampled, false);  // isotropic grid, ratio 2: same boundary
+  expect_exact(im, mesh, strict(0.0, 10.0), false);  // native (the default): exact too
   CheckOptions native = strict();
-  native.native = true;
+  ASSERT_TRUE(native.native);
   const auto rn = check_mesh(im, mesh, native);
   EXPECT_TRUE(rn.passed()) << failures(rn);
   // Non-integer ratio: exact natively; on the isotropic grid within one cell.
@@ -277,9 +280,12 @@ TEST(CheckFrames, AnisotropicAndRotatedImages) {
   const auto mesh2 = test::voxel_mesh(im);
   const auto r2n = check_mesh(im, mesh2, native);
   EXPECT_TRUE(r2n.passed()) << failures(r2n);
-  const auto r2 = check_mesh(im, mesh2, strict(1.0, 10.0));
+  CheckOptions resampled1 = strict(1.0, 10.0);
+  resampled1.native = false;
+  const auto r2 = check_mesh(im, mesh2, resampled1);
   EXPECT_TRUE(r2.topology_mismatches.empty());
   EXPECT_LE(r2.fidelity.worst_mesh_to_image.hi, 1.0);
+  EXPECT_GT(r2.fidelity.worst_mesh_to_image.hi, 0.1);  // the resampling moved the boundary
   // A mirrored frame (det -1): world orientation is still positive.
   im.frame.direction = {1, 0, 0, 0, 1, 0, 0, 0, -1};
   const auto r3 = check_mesh(im, test::voxel_mesh(im), native);

@@ -146,3 +146,33 @@ TEST(Cli, Mesh2DThenCheck) {
     EXPECT_FALSE(std::filesystem::exists(none));
   }
 }
+
+TEST(Cli, NativeVoxelsAreTheReference) {
+  // A non-integer spacing ratio: hord check measures against the native
+  // voxels unless --resampled; H = 0 is refused with the smallest bound.
+  auto ph = make_phantom("nested", 14);
+  ASSERT_TRUE(ph.ok());
+  auto im = std::get<Image3>(ph.value());
+  im.frame.spacing = {1.0, 1.0, 2.16};
+  const auto img = tmp_path("aniso.nii.gz");
+  ASSERT_TRUE(write_label_image(im, img).ok());
+  const auto out = tmp_path("aniso0.vtu");
+  std::filesystem::remove(out);
+  auto r = run(kCli, "mesh " + img + " -o " + out + " --hausdorff 0 -q");
+  EXPECT_NE(r.code, 0);
+  EXPECT_TRUE(one_line(r.err)) << r.err;
+  EXPECT_NE(r.err.find(img), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("cannot be met against the native voxels"), std::string::npos) << r.err;
+  EXPECT_FALSE(std::filesystem::exists(out));
+  const auto mesh = tmp_path("aniso1.vtu");
+  r = run(kCli, "mesh " + img + " -o " + mesh + " --hausdorff 1 -q");
+  ASSERT_EQ(r.code, 0) << r.err;
+  r = run(kCli, "check " + img + " " + mesh + " --hausdorff 1 --angle 15 -q");
+  EXPECT_EQ(r.code, 0) << r.out << r.err;
+  EXPECT_NE(r.out.find("reference: native voxels"), std::string::npos) << r.out;
+  r = run(kCli, "check " + img + " " + mesh + " --resampled -q");
+  EXPECT_EQ(r.code, 0) << r.err;
+  EXPECT_NE(r.out.find("reference: isotropic grid"), std::string::npos) << r.out;
+  r = run(kCli, "check " + img + " " + mesh + " --resampled --native -q");
+  EXPECT_NE(r.code, 0);
+}

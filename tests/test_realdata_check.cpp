@@ -70,8 +70,7 @@ TEST(RealDataCheck, LiverVoxelMeshNativeAndIsotropic) {
   auto im = read_label_image_3d(test::kLiver);
   ASSERT_TRUE(im.ok()) << im.error();
   const auto m = test::voxel_mesh(*im);
-  CheckOptions native = strict(0.0);
-  native.native = true;
+  CheckOptions native = strict(0.0);  // native voxels: the default
   const auto rn = check_mesh(*im, m, native);
   EXPECT_TRUE(rn.passed()) << failures(rn);
   EXPECT_TRUE(rn.validity.valid());
@@ -80,6 +79,8 @@ TEST(RealDataCheck, LiverVoxelMeshNativeAndIsotropic) {
   EXPECT_EQ(rn.image_topology.materials.size(), 4u);  // labels 84 (2 voxels), 85, 127, 255
   // On the isotropic grid (spacing ratio 2.16) the voxel mesh is within one
   // cell and has the same topology.
-  const auto ri = check_mesh(*im, m, strict(1.0));
+  CheckOptions resampled = strict(1.0);
+  resampled.native = false;
+  const auto ri = check_mesh(*im, m, resampled);
   EXPECT_TRUE(ri.passed()) << failures(ri);
 }

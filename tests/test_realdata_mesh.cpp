@@ -5,10 +5,12 @@
 #include <gtest/gtest.h>
 
 #include "hord/image_io.hpp"
+#include "hord/iso_grid.hpp"
 #include "hord/mesher.hpp"
 #include "support/crop.hpp"
 #include "support/mesh_guarantees.hpp"
 #include "support/paths.hpp"
+#include "surface/fidelity_feasibility.hpp"
 
 using namespace hord;
 
@@ -46,7 +48,17 @@ TEST(RealDataMesh, LiverCropMatrix) {
   ASSERT_TRUE(im.ok());
   // The box around the 2-voxel label 84 and its neighbours.
   const Image3 c = test::crop_around(*im, 84, 20);
-  for (double h : {0.0, 1.0, 2.0}) {
+  // Spacing ratio 2.16: H = 0 (the exact native boundary) is off the lattice
+  // and refused; the smallest guaranteed bound is met instead.
+  MeshOptions exact;
+  exact.h_im = exact.h_mi = 0.0;
+  auto r0 = make_mesh(c, exact);
+  ASSERT_FALSE(r0.ok());
+  EXPECT_NE(r0.error().find("cannot be met against the native voxels"), std::string::npos) << r0.error();
+  const double hs = surface::smallest_guaranteed_bound(make_iso_grid(c));
+  EXPECT_GT(hs, 0.0);
+  EXPECT_LE(hs, 1.0);
+  for (double h : {hs, 1.0, 2.0}) {
     expect_mesh_guarantees(c, h, 15.0, false, "liver crop (fill)");
     for (double a : {10.0, 15.0, 19.47}) expect_mesh_guarantees(c, h, a, true, "liver crop");
   }

@@ -9,6 +9,8 @@
 #include "support/crop.hpp"
 #include "support/paths.hpp"
 #include "support/surface_checks.hpp"
+#include "surface/fidelity_feasibility.hpp"
+#include "hord/iso_grid.hpp"
 
 using namespace hord;
 
@@ -34,8 +36,11 @@ TEST(RealDataSurface, CropsAllBounds) {
   ASSERT_TRUE(aal.ok() && liver.ok());
   const Image3 a = test::crop(*aal, {60, 80, 50}, {48, 48, 48});
   const Image3 l = test::crop_around(*liver, 84, 24);
+  // The liver's spacing ratio is 2.16: its exact native boundary (H = 0) is
+  // off the lattice; the smallest guaranteed bound replaces it.
+  const double hs = surface::smallest_guaranteed_bound(make_iso_grid(l));
   for (double h : {0.0, 1.0, 2.0, 4.0}) {
     expect_good(a, h, "aal crop");
-    expect_good(l, h, "liver crop");
+    expect_good(l, h == 0.0 ? hs : h, "liver crop");
   }
 }

@@ -28,9 +28,11 @@ struct CheckOptions {
   bool mm = false;                      // bounds are in world units, not voxels
   std::int32_t background = 0;          // label not meshed (outside the image too)
   double tolerance = 0.01;              // Hausdorff bracket width, voxels
-  // Measure against the native (possibly anisotropic) voxels instead of the
-  // isotropic grid that `hord mesh` works on. Identical for isotropic images.
-  bool native = false;
+  // Measure against the native (possibly anisotropic) voxels, the user's own
+  // (default), or, when false, against the isotropic nearest-neighbour
+  // resampling the octree is built on (`--resampled`). Identical for isotropic
+  // images and for integer spacing ratios.
+  bool native = true;
   bool fidelity = true, topology = true;  // allow skipping the costly parts
   std::function<void(const std::string& stage, double fraction)> progress;
 };

@@ -26,6 +26,7 @@ struct IsoGrid {
   double cell = 1.0;                            // world size of a cell (smallest spacing)
   std::array<std::vector<std::int32_t>, D> map;  // iso index -> native index, per axis
   bool identity = true;                         // no resampling (isotropic image)
+  Vec<D> ratio{};                               // native voxel size in cells per axis (>= 1; see native_ratio)
   Frame<D> frame;                               // world frame of the iso cells (ITK convention)
 
   std::int64_t size() const {
@@ -62,5 +63,11 @@ struct IsoGrid {
 
 template <int D>
 IsoGrid<D> make_iso_grid(const LabelImage<D>& image);
+
+// The size of a native voxel along axis a in cells: spacing_a / cell, taken as
+// the nearest integer when it is within 1e-6 of it (relative; the same
+// tolerance that calls an image isotropic), since spacings are stored rounded
+// (0.3 / 0.1 is 2.9999999999999996 in doubles, meant as 3).
+double native_ratio(double spacing, double cell);
 
 }  // namespace hord

@@ -6,6 +6,7 @@
 #include <map>
 
 #include "check/boundary_elements.hpp"
+#include "check/fidelity_reference.hpp"
 #include "check/hausdorff.hpp"
 #include "check/quality.hpp"
 #include "check/validity.hpp"
@@ -59,20 +60,21 @@ CheckReport check_mesh(const LabelImage<D>& image, const Mesh<D>& mesh, const Ch
 
   // u-space is the isotropic grid's: identical for both reference modes.
   const IsoGrid<D> iso = make_iso_grid(image);
-  IsoGrid<D> native;
-  native.image = &image;
-  native.dims = image.dims;
-  native.cell = iso.cell;
-  native.identity = true;
-  native.frame = image.frame;
-  const IsoGrid<D>& grid = opt.native ? native : iso;
-  Vec<D> scale{};
-  for (int a = 0; a < D; ++a) scale[a] = opt.native ? image.frame.spacing[a] / iso.cell : 1.0;
-  rep.reference = opt.native || iso.identity
-                      ? fmt::format("native voxels {} ({} voxel units of {:g})", grid_text<D>(image.dims),
-                                    iso.identity ? "isotropic," : "anisotropic,", iso.cell)
-                      : fmt::format("isotropic grid {} of cell {:g} (nearest-neighbour from {}), as hord mesh uses",
-                                    grid_text<D>(iso.dims), iso.cell, grid_text<D>(image.dims));
+  const bool native = opt.native || iso.identity;
+  // The native voxels as a grid (identity map); topology is the same on both
+  // (the resampling is monotone and onto), and cheaper on the native one.
+  IsoGrid<D> native_grid = iso;
+  if (!iso.identity) {
+    native_grid.dims = image.dims;
+    native_grid.identity = true;
+    native_grid.ratio.fill(1.0);
+    for (auto& m : native_grid.map) m.clear();
+    native_grid.frame = image.frame;
+  }
+  rep.reference = native ? fmt::format("native voxels {} ({} voxel units of {:g})", grid_text<D>(image.dims),
+                                       iso.identity ? "isotropic," : "anisotropic,", iso.cell)
+                         : fmt::format("isotropic grid {} of cell {:g} (nearest-neighbour from {}; --resampled)",
+                                       grid_text<D>(iso.dims), iso.cell, grid_text<D>(image.dims));
 
   // Mesh in u-space; snapped to the 1/1024 lattice when every point is within 1e-6 of it.
   detail::MeshGeometry<D> g;
@@ -104,11 +106,15 @@ CheckReport check_mesh(const LabelImage<D>& image, const Mesh<D>& mesh, const Ch
   rep.validity = detail::mesh_validity(g, opt.background, std::pow(iso.cell, D));
   {
     double voxel_volume = 1;
-    for (int a = 0; a < D; ++a) voxel_volume *= opt.native ? image.frame.spacing[a] : iso.cell;
+    for (int a = 0; a < D; ++a) voxel_volume *= native ? image.frame.spacing[a] : iso.cell;
     std::map<std::int32_t, std::int64_t> counts;
-    const auto lab = detail::grid_labels(grid);
-    for (Label l : lab)
-      if (l != opt.background) ++counts[l];
+    if (native) {
+      for (Label l : image.labels)
+        if (l != opt.background) ++counts[l];
+    } else {
+      for (Label l : detail::grid_labels(iso))
+        if (l != opt.background) ++counts[l];
+    }
     std::map<std::int32_t, MaterialVolume> vols;
     for (const auto& v : rep.validity.volumes) vols[v.label] = v;
     for (const auto& [l, c] : counts) {
@@ -126,7 +132,7 @@ CheckReport check_mesh(const LabelImage<D>& image, const Mesh<D>& mesh, const Ch
 
   if (opt.topology) {
     progress("topology", 0.0);
-    rep.image_topology = image_topology(grid, static_cast<Label>(opt.background));
+    rep.image_topology = image_topology(native_grid, static_cast<Label>(opt.background));
     rep.mesh_topology = mesh_topology(mesh, opt.background, &g.incidence, &g.neighbors);
     rep.topology_mismatches = compare_topology(rep.image_topology, rep.mesh_topology);
     rep.topology_measured = true;
@@ -135,15 +141,14 @@ CheckReport check_mesh(const LabelImage<D>& image, const Mesh<D>& mesh, const Ch
 
   if (opt.fidelity) {
     progress("fidelity", 0.0);
-    const auto lab = detail::grid_labels(grid);
-    const auto faces = detail::image_faces(grid, lab, static_cast<Label>(opt.background));
+    const auto ref = detail::fidelity_reference(iso, static_cast<Label>(opt.background), native);
     std::vector<char> use(mesh.cells.size(), 1);
     for (std::size_t c = 0; c < mesh.cells.size(); ++c) use[c] = mesh.labels[c] != opt.background;
     const auto facets = detail::mesh_boundary_facets(mesh, g.neighbors, use, opt.background);
     detail::HausdorffInput<D> in;
-    in.grid = &grid;
-    in.scale = scale;
-    in.faces = &faces;
+    in.grid = &ref.grid;
+    in.scale = ref.scale;
+    in.faces = &ref.faces;
     in.points = &g.u;
     in.facets = &facets;
     in.ipoints = &g.iu;

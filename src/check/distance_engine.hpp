@@ -12,6 +12,7 @@
 #include <unordered_set>
 
 #include "check/boundary_elements.hpp"
+#include "check/fidelity_reference.hpp"
 #include "geometry/bvh.hpp"
 #include "geometry/distance.hpp"
 #include "geometry/predicates.hpp"
@@ -500,6 +501,18 @@ bool certify_piece(const Piece& piece, const Targets& targets, double bound, dou
     p.split([&](const Piece& q) { stack.emplace_back(q, depth + 1); });
   }
   return true;
+}
+
+// Is every point of reference face r certainly within `bound` of the
+// targets? Certified piece by piece along the lattice (for_each_lattice_piece).
+template <int D, class Targets>
+bool certify_face(const geom::BoxFace<D>& r, const Targets& targets, double bound, double tol,
+                  std::vector<std::pair<BoxPiece<D>, int>>& stack) {
+  bool ok = true;
+  for_each_lattice_piece<D>(r, [&](const geom::BoxFace<D>& q) {
+    if (ok) ok = certify_piece<D>(BoxPiece<D>::from(q), targets, bound, tol, stack);
+  });
+  return ok;
 }
 
 // Decides for every source piece whether max over it of the distance to the

@@ -1,6 +1,7 @@
 #include "check/hausdorff.hpp"
 
 #include "check/distance_engine.hpp"
+#include "check/fidelity_reference.hpp"
 
 #include <tbb/combinable.h>
 #include <tbb/parallel_for.h>
@@ -42,8 +43,10 @@ std::vector<MaterialFidelity> hausdorff_per_material(const HausdorffInput<D>& in
 
     std::vector<SimplexPiece<D>> mesh_pieces(ids.second.size());
     for (std::size_t k = 0; k < ids.second.size(); ++k) mesh_pieces[k].c = mesh.tri[k];
-    std::vector<BoxPiece<D>> image_pieces(ids.first.size());
-    for (std::size_t k = 0; k < ids.first.size(); ++k) image_pieces[k] = BoxPiece<D>::from(image.rects[k]);
+    std::vector<BoxPiece<D>> image_pieces;
+    image_pieces.reserve(ids.first.size());
+    for (std::size_t k = 0; k < ids.first.size(); ++k)
+      for_each_lattice_piece<D>(image.rects[k], [&](const geom::BoxFace<D>& r) { image_pieces.push_back(BoxPiece<D>::from(r)); });
 
     mf.mesh_to_image = directed<D>(mesh_pieces, image, in.tolerance);
     mf.image_to_mesh = directed<D>(image_pieces, mesh, in.tolerance);

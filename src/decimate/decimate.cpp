@@ -634,19 +634,7 @@ struct Decimator {
   }
 
   BoxPiece<3> face_piece(std::int32_t f) const {
-    const auto& F = (*in.faces)[static_cast<std::size_t>(f)];
-    geom::BoxFace<3> r;
-    r.axis = F.axis;
-    r.c = static_cast<double>(F.p[static_cast<std::size_t>(F.axis)]);
-    for (int b = 0; b < 3; ++b) {
-      if (b == F.axis) {
-        r.lo[b] = r.hi[b] = r.c;
-      } else {
-        r.lo[b] = static_cast<double>(F.p[static_cast<std::size_t>(b)]);
-        r.hi[b] = r.lo[b] + 1.0;
-      }
-    }
-    return BoxPiece<3>::from(r);
+    return BoxPiece<3>::from(in.ref->rect(in.ref->faces[static_cast<std::size_t>(f)]));
   }
 
   double centre_dist(const BoxPiece<3>& p, const TriKey& t) const {
@@ -656,9 +644,11 @@ struct Decimator {
 
   // Keeps the witnesses that can matter (within bound + diameter of the face),
   // nearest first, at most kWitnesses; true if they certify the face.
-  bool certify_entry(const BoxPiece<3>& piece, std::vector<TriKey>& cand, std::array<TriKey, kWitnesses>& out,
+  bool certify_entry(std::int32_t face, std::vector<TriKey>& cand, std::array<TriKey, kWitnesses>& out,
                      std::int8_t& n) const {
-    const double reach = opt.h_im + std::sqrt(2.0) + 1e-9;
+    const auto piece = face_piece(face);
+    const auto rect = in.ref->rect(in.ref->faces[static_cast<std::size_t>(face)]);
+    const double reach = opt.h_im + in.ref->face_diameter() + 1e-9;
     std::vector<std::pair<double, TriKey>> d;
     for (const auto& t : cand) {
       const double x = centre_dist(piece, t);
@@ -678,7 +668,7 @@ struct Decimator {
       if (k > w.size()) continue;
       const std::vector<TriKey> prefix(w.begin(), w.begin() + static_cast<std::ptrdiff_t>(k));
       const auto targets = small_targets(prefix);
-      if (!detail::engine::certify_piece<3>(piece, targets, opt.h_im, 1e-3, stack)) continue;
+      if (!detail::engine::certify_face<3>(rect, targets, detail::certify_limit(opt.h_im), 1e-3, stack)) continue;
       n = static_cast<std::int8_t>(k);
       for (std::size_t j = 0; j < k; ++j) out[j] = prefix[j];
       return true;
@@ -687,13 +677,13 @@ struct Decimator {
   }
 
   void setup_fidelity() {
-    const Vec<3> one{1.0, 1.0, 1.0};
-    for (std::size_t i = 0; i < in.faces->size(); ++i) {
-      const auto& f = (*in.faces)[i];
+    const auto& ref = *in.ref;
+    for (std::size_t i = 0; i < ref.faces.size(); ++i) {
+      const auto& f = ref.faces[i];
       for (std::int32_t l : {static_cast<std::int32_t>(f.below), static_cast<std::int32_t>(f.above)})
         if (l != static_cast<std::int32_t>(opt.background)) image_faces[l].push_back(static_cast<std::int32_t>(i));
     }
-    for (const auto& [l, ids] : image_faces) image[l].build(*in.faces, ids, in.grid->dims, one);
+    for (const auto& [l, ids] : image_faces) image[l].build(ref.faces, ids, ref.grid.dims, ref.scale);
     // The boundary triangles of each material in the filled mesh.
     std::map<std::int32_t, std::vector<TriKey>> tris;
     {
@@ -734,7 +724,7 @@ struct Decimator {
         std::vector<TriKey> cand;
         bvh.overlapping(qlo, qhi, [&](std::int32_t t) { cand.push_back(tl[static_cast<std::size_t>(t)]); });
         Entry e{l, ids[k], {}, 0};
-        ok[k] = certify_entry(piece, cand, e.w, e.n);
+        ok[k] = certify_entry(ids[k], cand, e.w, e.n);
         local[k] = e;
         if (!ok[k]) fallback[k] = cand;
       });
@@ -982,7 +972,7 @@ struct Decimator {
           SimplexPiece<3> piece;
           piece.c = {s.u[static_cast<std::size_t>(t.a)], s.u[static_cast<std::size_t>(t.b)], s.u[static_cast<std::size_t>(t.c)]};
           auto it = image.find(l);
-          if (it == image.end() || !detail::engine::certify_piece<3>(piece, it->second, opt.h_mi, 1e-3, sstack)) {
+          if (it == image.end() || !detail::engine::certify_piece<3>(piece, it->second, detail::certify_limit(opt.h_mi), 1e-3, sstack)) {
             ++st.rejected_mesh_to_image;
             return false;
           }
@@ -1008,7 +998,7 @@ struct Decimator {
         for (const auto& f : fb)
           if (f.l0 != f.l1 && (f.l0 == e.material || f.l1 == e.material) && f.x != a && f.y != a) cand.push_back(tri_key(b, f.x, f.y));
         Entry ne = e;
-        if (!certify_entry(face_piece(e.face), cand, ne.w, ne.n)) {
+        if (!certify_entry(e.face, cand, ne.w, ne.n)) {
           ++st.rejected_image_to_mesh;
           return false;
         }

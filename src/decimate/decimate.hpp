@@ -21,6 +21,7 @@
 #include <vector>
 
 #include "check/boundary_elements.hpp"
+#include "check/fidelity_reference.hpp"
 #include "fill/fill.hpp"
 #include "octree/rooted_grid.hpp"
 
@@ -45,7 +46,7 @@ struct Input {
   const IsoGrid<3>* grid = nullptr;
   const octree::RootedGrid<3>* rooted = nullptr;
   const octree::LinearTree<3>* tree = nullptr;
-  const std::vector<detail::ImageFace<3>>* faces = nullptr;  // all voxel faces between labels
+  const detail::FidelityReference<3>* ref = nullptr;  // the voxel faces fidelity refers to (native)
 };
 
 // Decimates `mesh` in place (compacted on return).

@@ -180,15 +180,7 @@ struct Decimator2 {
   static std::int32_t key_b(std::uint64_t k) { return static_cast<std::int32_t>(k & 0xffffffffu); }
 
   BoxPiece<2> face_piece(std::int32_t f) const {
-    const auto& F = (*in.faces)[static_cast<std::size_t>(f)];
-    geom::BoxFace<2> r;
-    r.axis = F.axis;
-    r.c = static_cast<double>(F.p[static_cast<std::size_t>(F.axis)]);
-    const int t = 1 - F.axis;
-    r.lo[F.axis] = r.hi[F.axis] = r.c;
-    r.lo[t] = static_cast<double>(F.p[static_cast<std::size_t>(t)]);
-    r.hi[t] = r.lo[t] + 1.0;
-    return BoxPiece<2>::from(r);
+    return BoxPiece<2>::from(in.ref->rect(in.ref->faces[static_cast<std::size_t>(f)]));
   }
 
   FacetTargets<2> small_targets(const std::vector<std::uint64_t>& segs) const {
@@ -219,8 +211,10 @@ struct Decimator2 {
   }
 
   // The nearest candidates that can matter, as the shortest certifying prefix.
-  bool certify_entry(const BoxPiece<2>& piece, std::vector<std::uint64_t> cand, Entry& e) const {
-    const double reach = opt.h_im + 1.0 + 1e-9;
+  bool certify_entry(std::int32_t face, std::vector<std::uint64_t> cand, Entry& e) const {
+    const auto piece = face_piece(face);
+    const auto rect = in.ref->rect(in.ref->faces[static_cast<std::size_t>(face)]);
+    const double reach = opt.h_im + in.ref->face_diameter() + 1e-9;
     std::vector<std::pair<double, std::uint64_t>> d;
     std::sort(cand.begin(), cand.end());
     cand.erase(std::unique(cand.begin(), cand.end()), cand.end());
@@ -236,7 +230,7 @@ struct Decimator2 {
       if (k == 3 && d.size() > 3) continue;  // try 1, 2, all
       std::vector<std::uint64_t> prefix;
       for (std::size_t j = 0; j < k; ++j) prefix.push_back(d[j].second);
-      if (!detail::engine::certify_piece<2>(piece, small_targets(prefix), opt.h_im, 1e-3, stack)) continue;
+      if (!detail::engine::certify_face<2>(rect, small_targets(prefix), detail::certify_limit(opt.h_im), 1e-3, stack)) continue;
       e.n = static_cast<std::int8_t>(k);
       for (std::size_t j = 0; j < k; ++j) e.w[j] = prefix[j];
       return true;
@@ -257,13 +251,13 @@ struct Decimator2 {
   }
 
   void setup_fidelity() {
-    Vec<2> one{1.0, 1.0};
-    for (std::size_t i = 0; i < in.faces->size(); ++i) {
-      const auto& f = (*in.faces)[i];
+    const auto& ref = *in.ref;
+    for (std::size_t i = 0; i < ref.faces.size(); ++i) {
+      const auto& f = ref.faces[i];
       for (std::int32_t l : {static_cast<std::int32_t>(f.below), static_cast<std::int32_t>(f.above)})
         if (l != static_cast<std::int32_t>(opt.background)) image_faces[l].push_back(static_cast<std::int32_t>(i));
     }
-    for (const auto& [l, ids] : image_faces) image[l].build(*in.faces, ids, in.grid->dims, one);
+    for (const auto& [l, ids] : image_faces) image[l].build(ref.faces, ids, ref.grid.dims, ref.scale);
     std::map<std::int32_t, std::vector<std::uint64_t>> segs;
     for (std::size_t v = 0; v < pts.size(); ++v) {
       const auto sp = spokes_of(static_cast<std::int32_t>(v), star(static_cast<std::int32_t>(v)));
@@ -294,7 +288,7 @@ struct Decimator2 {
         std::vector<std::uint64_t> cand;
         if (!sl.empty()) bvh.overlapping(qlo, qhi, [&](std::int32_t t) { cand.push_back(sl[static_cast<std::size_t>(t)]); });
         Entry e{l, ids[k], {}, 0};
-        ok[k] = certify_entry(piece, cand, e);
+        ok[k] = certify_entry(ids[k], cand, e);
         local[k] = e;
         if (!ok[k]) fallback[k] = cand;
       });
@@ -554,7 +548,7 @@ struct Decimator2 {
       for (auto L : {p0, p1}) {
         if (!is_material(L)) continue;
         auto it = image.find(L);
-        if (it == image.end() || !detail::engine::certify_piece<2>(piece, it->second, opt.h_mi, 1e-3, seg_stack)) {
+        if (it == image.end() || !detail::engine::certify_piece<2>(piece, it->second, detail::certify_limit(opt.h_mi), 1e-3, seg_stack)) {
           ++st.rejected_mesh_to_image;
           return false;
         }
@@ -580,7 +574,7 @@ struct Decimator2 {
         if (!touched) continue;
         material_segments(b, s_after, e.material, cand);
         Entry ne = e;
-        if (!certify_entry(face_piece(e.face), cand, ne)) {
+        if (!certify_entry(e.face, cand, ne)) {
           ++st.rejected_image_to_mesh;
           return false;
         }

@@ -25,6 +25,7 @@
 #include <vector>
 
 #include "check/boundary_elements.hpp"
+#include "check/fidelity_reference.hpp"
 #include "decimate/decimate.hpp"
 #include "fill/fill_2d.hpp"
 #include "octree/rooted_grid.hpp"
@@ -34,7 +35,7 @@ namespace hord::decimate {
 struct Input2 {
   const IsoGrid<2>* grid = nullptr;
   const octree::RootedGrid<2>* rooted = nullptr;
-  const std::vector<detail::ImageFace<2>>* faces = nullptr;  // all pixel edges between labels
+  const detail::FidelityReference<2>* ref = nullptr;  // the pixel edges fidelity refers to (native)
 };
 
 // Decimates `mesh` in place (compacted on return). Options::single_manifold is

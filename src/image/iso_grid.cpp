@@ -1,8 +1,15 @@
 #include "hord/iso_grid.hpp"
 
 #include <algorithm>
+#include <cmath>
 
 namespace hord {
+
+double native_ratio(double spacing, double cell) {
+  const double r = spacing / cell;
+  const double n = std::round(r);
+  return std::abs(r - n) <= 1e-6 * r ? n : r;
+}
 
 template <int D>
 IsoGrid<D> make_iso_grid(const LabelImage<D>& image) {
@@ -12,7 +19,8 @@ IsoGrid<D> make_iso_grid(const LabelImage<D>& image) {
   g.identity = image.frame.isotropic();
   Vec<D> origin_index{};
   for (int a = 0; a < D; ++a) {
-    const double r = g.identity ? 1.0 : image.frame.spacing[a] / g.cell;  // native voxel in cells
+    const double r = g.identity ? 1.0 : native_ratio(image.frame.spacing[a], g.cell);  // native voxel in cells
+    g.ratio[a] = r;
     g.dims[a] = g.identity ? image.dims[a] : std::max<std::int64_t>(1, std::llround(static_cast<double>(image.dims[a]) * r));
     if (!g.identity) {
       g.map[a].resize(static_cast<std::size_t>(g.dims[a]));

@@ -34,13 +34,13 @@ fill::LatticeTris fill_tree(const surface::Refined2& rf, const MeshOptions& o) {
 auto& cells_of(fill::LatticeTets& m) { return m.tets; }
 auto& cells_of(fill::LatticeTris& m) { return m.tris; }
 decimate::Stats decimate_mesh(fill::LatticeTets& m, const IsoGrid<3>& iso, const surface::Refined& rf,
-                              const std::vector<detail::ImageFace<3>>& faces, const decimate::Options& o) {
-  const decimate::Input in{&iso, &rf.rooted, &rf.tree, &faces};
+                              const decimate::Options& o) {
+  const decimate::Input in{&iso, &rf.rooted, &rf.tree, &rf.reference};
   return decimate::decimate(m, in, o);
 }
 decimate::Stats decimate_mesh(fill::LatticeTris& m, const IsoGrid<2>& iso, const surface::Refined2& rf,
-                              const std::vector<detail::ImageFace<2>>& faces, const decimate::Options& o) {
-  const decimate::Input2 in{&iso, &rf.rooted, &faces};
+                              const decimate::Options& o) {
+  const decimate::Input2 in{&iso, &rf.rooted, &rf.reference};
   return decimate::decimate_2d(m, in, o);
 }
 // A mirrored frame turns positive lattice orientation negative in the world.
@@ -91,15 +91,13 @@ Result<MeshResultOf<D>> mesh_image(const LabelImage<D>& image, const MeshOptions
     if (opt.decimate) {
       t = now();
       if (opt.progress) opt.progress("decimate", 0.0);
-      const auto lab = detail::grid_labels(iso);
-      const auto faces = detail::image_faces(iso, lab, opt.background);
       decimate::Options dop;
       dop.angle = opt.angle;
       dop.h_im = ro.h_im;
       dop.h_mi = ro.h_mi;
       dop.background = opt.background;
       if (opt.progress) dop.progress = [&](double f) { opt.progress("decimate", f); };
-      const decimate::Stats ds = decimate_mesh(lt, iso, rf, faces, dop);
+      const decimate::Stats ds = decimate_mesh(lt, iso, rf, dop);
       out.decimation = {ds.attempts, ds.accepted, ds.rejected_stratum, ds.rejected_link, ds.rejected_quality,
                         ds.rejected_mesh_to_image, ds.rejected_image_to_mesh, ds.rejected_manifold, ds.rejected_embedding, ds.passes};
       stage_done(out, "decimate", t);

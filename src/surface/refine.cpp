@@ -11,6 +11,7 @@
 
 #include "check/boundary_elements.hpp"
 #include "check/distance_engine.hpp"
+#include "surface/fidelity_feasibility.hpp"
 #include "surface/fidelity_splits.hpp"
 #include "surface/verification_splits.hpp"
 #include "check/validity.hpp"
@@ -33,10 +34,10 @@ Vec<3> lattice_to_u(const RootedGrid<3>& g, const Lattice<3>& p) { return g.to_u
 
 namespace {
 
-std::int64_t fidelity_splits(const Refined& rf, const std::vector<detail::ImageFace<3>>& faces,
-                             const RefineOptions& opt, std::vector<char>& split) {
+FidelityVerdict fidelity_splits(const Refined& rf, const detail::FidelityReference<3>& ref, const RefineOptions& opt,
+                                std::vector<char>& split) {
   FidelityInput<3> in;
-  in.grid = rf.grid;
+  in.ref = &ref;
   in.rooted = &rf.rooted;
   in.tree = &rf.tree;
   in.points = &rf.surface.points;
@@ -45,7 +46,7 @@ std::int64_t fidelity_splits(const Refined& rf, const std::vector<detail::ImageF
   in.owners = &rf.surface.owners;
   in.h_im = opt.h_im, in.h_mi = opt.h_mi, in.tolerance = opt.certify_tolerance;
   in.background = opt.background;
-  return surface::fidelity_splits<3>(in, faces, split);
+  return surface::fidelity_splits<3>(in, split);
 }
 
 }  // namespace
@@ -199,8 +200,9 @@ Refined refine(const IsoGrid<3>& grid, const RefineOptions& opt) {
   double t0 = now();
   rf.rooted = place_root(grid, opt.background, std::max(opt.h_im, opt.h_mi) + 1.0, &root_level);
   octree::LabelPyramid<3> pyramid(rf.rooted, root_level);
-  const auto lab = detail::grid_labels(grid);
-  const auto faces = detail::image_faces(grid, lab, opt.background);
+  require_reachable_bounds(grid, opt.h_im, opt.h_mi, opt.background);
+  rf.reference = detail::fidelity_reference(grid, opt.background, opt.native);
+  const auto& ref = rf.reference;
   rf.stats.seconds.emplace_back("setup", now() - t0);
   t0 = now();
   rf.tree = octree::make_root<3>(root_level);
@@ -265,10 +267,11 @@ Refined refine(const IsoGrid<3>& grid, const RefineOptions& opt) {
     t_surface += now() - t;
     t = now();
     std::fill(split.begin(), split.end(), 0);
-    fidelity_splits(rf, faces, opt, split);
+    const FidelityVerdict fv = fidelity_splits(rf, ref, opt, split);
     t_fidelity += now() - t;
     std::size_t m = 0;
     for (char c : split) m += c != 0;
+    if (fv.violations > 0 && m == 0) throw Failure(unreachable_bound_message(grid, opt.h_im, opt.h_mi));
     if (std::getenv("HORD_DEBUG")) fmt::print(stderr, "round {}: fidelity splits {} ({:.2f}s)\n", rf.stats.rounds, m, now() - t);
     if (!m) {
       // Every local condition and both bounds hold. Verify the topology of the

@@ -6,6 +6,7 @@
 #include <string>
 #include <vector>
 
+#include "check/fidelity_reference.hpp"
 #include "hord/iso_grid.hpp"
 #include "octree/label_summary.hpp"
 #include "surface/analysis.hpp"
@@ -18,6 +19,7 @@ struct RefineOptions {
   double h_im = 1.0, h_mi = 1.0;  // in iso voxels
   Label background = 0;
   double certify_tolerance = 1e-3;
+  bool native = true;  // certify against the native voxels (false: the isotropic resampling, for tests)
   int max_rounds = 1000;
   std::function<void(const std::string&, double)> progress;
 };
@@ -36,6 +38,7 @@ struct Refined {
   Analysis analysis;
   LatticeSurface surface;
   RefineStats stats;
+  detail::FidelityReference<3> reference;  // what fidelity was certified against (decimation keeps it)
 };
 
 

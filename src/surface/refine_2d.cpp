@@ -9,6 +9,7 @@
 #include "hord/error.hpp"
 #include "hord/mesh_adjacency.hpp"
 #include "hord/topology.hpp"
+#include "surface/fidelity_feasibility.hpp"
 #include "surface/fidelity_splits.hpp"
 #include "surface/verification_splits.hpp"
 #include "surface/place_root.hpp"
@@ -73,8 +74,9 @@ Refined2 refine_2d(const IsoGrid<2>& grid, const RefineOptions& opt) {
   double t0 = now();
   rf.rooted = place_root<2>(grid, opt.background, std::max(opt.h_im, opt.h_mi) + 1.0, &root_level);
   octree::LabelPyramid<2> pyramid(rf.rooted, root_level);
-  const auto lab = detail::grid_labels(grid);
-  const auto faces = detail::image_faces(grid, lab, opt.background);
+  require_reachable_bounds(grid, opt.h_im, opt.h_mi, opt.background);
+  rf.reference = detail::fidelity_reference(grid, opt.background, opt.native);
+  const auto& ref = rf.reference;
   const TopologyInvariants image_topo = image_topology(grid, opt.background);
   rf.stats.seconds.emplace_back("setup", now() - t0);
   rf.tree = octree::make_root<2>(root_level);
@@ -105,7 +107,7 @@ Refined2 refine_2d(const IsoGrid<2>& grid, const RefineOptions& opt) {
     t = now();
     std::vector<char> split(rf.tree.size(), 0);
     FidelityInput<2> in;
-    in.grid = &grid;
+    in.ref = &ref;
     in.rooted = &rf.rooted;
     in.tree = &rf.tree;
     in.points = &rf.surface.points;
@@ -114,10 +116,11 @@ Refined2 refine_2d(const IsoGrid<2>& grid, const RefineOptions& opt) {
     in.owners = &rf.surface.owners;
     in.h_im = opt.h_im, in.h_mi = opt.h_mi, in.tolerance = opt.certify_tolerance;
     in.background = opt.background;
-    fidelity_splits<2>(in, faces, split);
+    const FidelityVerdict fv = fidelity_splits<2>(in, split);
     t_fidelity += now() - t;
     std::size_t m = 0;
     for (char c : split) m += c != 0;
+    if (fv.violations > 0 && m == 0) throw Failure(unreachable_bound_message(grid, opt.h_im, opt.h_mi));
     if (m) {
       rf.stats.fidelity_splits += static_cast<std::int64_t>(m);
       split_and_balance(split);

@@ -16,6 +16,7 @@ struct Refined2 {
   Analysis2 analysis;
   LatticeSurface2 surface;
   RefineStats stats;  // reasons: materials, manifold, faces (= sides), cycle (= arcs)
+  detail::FidelityReference<2> reference;  // what fidelity was certified against (decimation keeps it)
 };
 
 Refined2 refine_2d(const IsoGrid<2>& grid, const RefineOptions& options);

@@ -14,6 +14,7 @@
 
 #include "check/boundary_elements.hpp"
 #include "check/complex_invariants.hpp"
+#include "check/fidelity_reference.hpp"
 #include "check/hausdorff.hpp"
 #include "check/validity.hpp"
 #include "hord/iso_grid.hpp"
@@ -65,12 +66,12 @@ SurfaceCheck check_surface(const Image3& image, const InterfaceMesh<3>& S, Label
   }
   for (const auto& [k, c] : use) r.open_edges += c != 0;
   // Fidelity with the check's engine.
-  const auto lab = detail::grid_labels(iso);
-  const auto faces = detail::image_faces(iso, lab, background);
+  // Against the native voxels, as the mesher certifies.
+  const auto ref = detail::fidelity_reference(iso, background, true);
   detail::HausdorffInput<3> in;
-  in.grid = &iso;
-  in.scale = {1.0, 1.0, 1.0};
-  in.faces = &faces;
+  in.grid = &ref.grid;
+  in.scale = ref.scale;
+  in.faces = &ref.faces;
   in.points = &u;
   in.facets = &facets;
   in.ipoints = &iu;
