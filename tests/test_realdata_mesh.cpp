@@ -3,6 +3,7 @@
 // setting (the benchmark runs the whole matrix, see bench/run_benchmark.sh);
 // crops holding many labels for the other bounds and angles.
 #include <gtest/gtest.h>
+#include <tbb/global_control.h>
 
 #include "hord/image_io.hpp"
 #include "hord/iso_grid.hpp"
@@ -61,5 +62,32 @@ TEST(RealDataMesh, LiverCropMatrix) {
   for (double h : {hs, 1.0, 2.0}) {
     expect_mesh_guarantees(c, h, 15.0, false, "liver crop (fill)");
     for (double a : {10.0, 15.0, 19.47}) expect_mesh_guarantees(c, h, a, true, "liver crop");
+  }
+}
+
+TEST(RealDataMesh, CropsIdenticalForOneAndTwoThreads) {
+  HORD_REQUIRE_FILE(test::kAal);
+  HORD_REQUIRE_FILE(test::kLiver);
+  auto aal = read_label_image_3d(test::kAal);
+  auto liver = read_label_image_3d(test::kLiver);
+  ASSERT_TRUE(aal.ok() && liver.ok());
+  const std::vector<std::pair<std::string, Image3>> crops = {{"aal", test::crop(*aal, {70, 90, 60}, {40, 40, 40})},
+                                                              {"liver", test::crop_around(*liver, 84, 20)}};
+  for (const auto& [what, im] : crops) {
+    MeshOptions o;
+    o.h_im = o.h_mi = 2.0;
+    o.angle = 15.0;
+    o.decimate_block = 16;  // several blocks even on a crop
+    std::array<MeshResult, 2> r;
+    for (int threads : {1, 2}) {
+      tbb::global_control c(tbb::global_control::max_allowed_parallelism, static_cast<std::size_t>(threads));
+      auto m = make_mesh(im, o);
+      ASSERT_TRUE(m.ok()) << m.error();
+      r[static_cast<std::size_t>(threads - 1)] = std::move(*m);
+    }
+    EXPECT_TRUE(r[0].verification->passed()) << what;
+    EXPECT_EQ(r[0].mesh.points, r[1].mesh.points) << what;
+    EXPECT_EQ(r[0].mesh.cells, r[1].mesh.cells) << what;
+    EXPECT_EQ(r[0].mesh.labels, r[1].mesh.labels) << what;
   }
 }

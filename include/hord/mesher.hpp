@@ -29,6 +29,9 @@ struct MeshOptions {
   Label background = 0;
   bool keep_background = false;   // also output the background cells (labelled)
   bool verify = true;             // run hord check on the result and report it
+  // Edge (voxels, a power of two >= 8) of the blocks the decimation runs in
+  // parallel: the mesh depends on it, never on the number of threads.
+  std::int32_t decimate_block = 32;
   std::function<void(const std::string& stage, double fraction)> progress;
 };
 
@@ -44,6 +47,7 @@ struct MeshResultOf {
     std::int64_t attempts = 0, accepted = 0, rejected_stratum = 0, rejected_link = 0, rejected_quality = 0,
                  rejected_mesh_to_image = 0, rejected_image_to_mesh = 0, rejected_manifold = 0, rejected_embedding = 0;
     int passes = 0;
+    std::int64_t deferred = 0;  // attempts that reached outside their parallel block, retried later
   } decimation;
   std::vector<std::pair<std::int32_t, std::int64_t>> cells_per_material;
   std::vector<std::pair<std::string, double>> seconds;

@@ -55,10 +55,22 @@ struct FaceTargets {
   std::vector<BoxFace<D>> rects;
   std::vector<std::int32_t> axis;
   std::vector<IVec<D>> pos;
-  std::unordered_set<std::uint64_t> members;
+  std::unordered_set<std::uint64_t> members;  // without a grid: the faces, by key
   IVec<D> pdims{};
   Vec<D> scale{};
   Bvh<D> bvh;
+  // With a grid, membership is read from its labels: face (a, p) belongs to
+  // material `label` when the cells on its two sides differ and one is it.
+  const IsoGrid<D>* grid = nullptr;
+  Label label = 0, background = 0;
+
+  bool member(int a, const IVec<D>& p) const {
+    if (!grid) return members.count(key(a, p)) > 0;
+    IVec<D> q = p;
+    q[a] -= 1;
+    const Label lo = grid->at_or(q, background), hi = grid->at_or(p, background);
+    return lo != hi && (lo == label || hi == label);
+  }
 
   std::uint64_t key(int a, const IVec<D>& p) const {
     std::uint64_t k = 0;
@@ -66,14 +78,17 @@ struct FaceTargets {
     return k * D + static_cast<std::uint64_t>(a);
   }
 
+  // The faces `ids` of `faces`; `g` (with the material and the background)
+  // answers membership without a hash set of the faces.
   void build(const std::vector<ImageFace<D>>& faces, const std::vector<std::int32_t>& ids, const IVec<D>& grid_dims,
-             const Vec<D>& sc) {
+             const Vec<D>& sc, const IsoGrid<D>* g = nullptr, Label material = 0, Label bg = 0) {
     scale = sc;
+    grid = g, label = material, background = bg;
     for (int a = 0; a < D; ++a) pdims[a] = grid_dims[a] + 2;  // p[a] in [0, dims[a]]
     rects.resize(ids.size());
     axis.resize(ids.size());
     pos.resize(ids.size());
-    members.reserve(ids.size() * 2);
+    if (!grid) members.reserve(ids.size() * 2);
     std::vector<P<D>> lo(ids.size()), hi(ids.size());
     for (std::size_t k = 0; k < ids.size(); ++k) {
       const auto& f = faces[static_cast<std::size_t>(ids[k])];
@@ -82,7 +97,7 @@ struct FaceTargets {
       rects[k] = rect(f.axis, f.p, f.p);
       lo[k] = rects[k].lo;
       hi[k] = rects[k].hi;
-      members.insert(key(f.axis, f.p));
+      if (!grid) members.insert(key(f.axis, f.p));
     }
     bvh.build(lo, hi);
   }
@@ -135,10 +150,10 @@ struct FaceTargets {
       if constexpr (D == 3) {
         const int b = (a + 1) % 3, c = (a + 2) % 3;
         for (p[b] = p0[b]; p[b] <= p1[b] && all; ++p[b])
-          for (p[c] = p0[c]; p[c] <= p1[c] && all; ++p[c]) all = members.count(key(a, p)) > 0;
+          for (p[c] = p0[c]; p[c] <= p1[c] && all; ++p[c]) all = member(a, p);
       } else {
         const int b = 1 - a;
-        for (p[b] = p0[b]; p[b] <= p1[b] && all; ++p[b]) all = members.count(key(a, p)) > 0;
+        for (p[b] = p0[b]; p[b] <= p1[b] && all; ++p[b]) all = member(a, p);
       }
       if (all) {
         const auto block = rect(a, p0, p1);

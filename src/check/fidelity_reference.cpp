@@ -90,8 +90,8 @@ double resampling_distance(const IsoGrid<D>& iso, Label background, double toler
   double worst = 0;
   for (const auto& [label, ids] : per) {
     FaceTargets<D> tn, tr;
-    tn.build(nat.faces, ids.first, nat.grid.dims, nat.scale);
-    tr.build(res.faces, ids.second, res.grid.dims, res.scale);
+    tn.build(nat.faces, ids.first, nat.grid.dims, nat.scale, &nat.grid, label, background);
+    tr.build(res.faces, ids.second, res.grid.dims, res.scale, &res.grid, label, background);
     std::vector<BoxPiece<D>> pn, pr(ids.second.size());
     for (const auto& r : tn.rects) for_each_lattice_piece<D>(r, [&](const geom::BoxFace<D>& q) { pn.push_back(BoxPiece<D>::from(q)); });
     for (std::size_t k = 0; k < pr.size(); ++k) pr[k] = BoxPiece<D>::from(tr.rects[k]);

@@ -37,7 +37,7 @@ std::vector<MaterialFidelity> hausdorff_per_material(const HausdorffInput<D>& in
     MaterialFidelity mf;
     mf.label = label;
     FaceTargets<D> image;
-    image.build(faces, ids.first, in.grid->dims, in.scale);
+    image.build(faces, ids.first, in.grid->dims, in.scale, in.grid, static_cast<Label>(label), in.background);
     FacetTargets<D> mesh;
     mesh.build(facets, ids.second, *in.points, *in.ipoints, in.pair_slack);
 

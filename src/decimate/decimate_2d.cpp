@@ -257,7 +257,8 @@ struct Decimator2 {
       for (std::int32_t l : {static_cast<std::int32_t>(f.below), static_cast<std::int32_t>(f.above)})
         if (l != static_cast<std::int32_t>(opt.background)) image_faces[l].push_back(static_cast<std::int32_t>(i));
     }
-    for (const auto& [l, ids] : image_faces) image[l].build(ref.faces, ids, ref.grid.dims, ref.scale);
+    for (const auto& [l, ids] : image_faces)
+      image[l].build(ref.faces, ids, ref.grid.dims, ref.scale, &ref.grid, static_cast<Label>(l), opt.background);
     std::map<std::int32_t, std::vector<std::uint64_t>> segs;
     for (std::size_t v = 0; v < pts.size(); ++v) {
       const auto sp = spokes_of(static_cast<std::int32_t>(v), star(static_cast<std::int32_t>(v)));

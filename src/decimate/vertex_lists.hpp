@@ -1,49 +1,92 @@
-// Per-vertex lists of ints (incident cells, certificates) in one flat pool: no
-// allocation per vertex; a list that outgrows its slot moves to the end of the
-// pool with twice the capacity.
+// Per-vertex (or per-cell) lists of ints (incident tetrahedra, certificates,
+// octree leaves) in chunked pools: no allocation per list, and storage never
+// moves, so lists of disjoint key sets may be edited from different threads at
+// once (the parallel decimation edits only keys inside its block's region). A
+// list that outgrows its slot moves to a fresh slot of twice the capacity in
+// the editing thread's current chunk; its contents and their order depend only
+// on the sequence of edits of that list, never on which thread made them.
 #pragma once
+#include <tbb/enumerable_thread_specific.h>
+
 #include <algorithm>
 #include <cstdint>
+#include <memory>
+#include <mutex>
 #include <vector>
 
 namespace hord::decimate {
 
 class VertexLists {
  public:
-  void init(std::size_t n) { slot_.assign(n, {0, 0, 0}); }
+  VertexLists() = default;
+  VertexLists(const VertexLists&) = delete;
+  VertexLists& operator=(const VertexLists&) = delete;
+
+  void init(std::size_t n) {
+    slot_.assign(n, Slot{nullptr, 0, 0});
+    chunks_.clear();
+    for (auto& c : cursor_) c = {};
+  }
+  std::size_t keys() const { return slot_.size(); }
   std::size_t size(std::size_t v) const { return static_cast<std::size_t>(slot_[v].size); }
-  const std::int32_t* begin(std::size_t v) const { return data_.data() + slot_[v].start; }
-  const std::int32_t* end(std::size_t v) const { return begin(v) + slot_[v].size; }
+  const std::int32_t* begin(std::size_t v) const { return slot_[v].data; }
+  const std::int32_t* end(std::size_t v) const { return slot_[v].data + slot_[v].size; }
   void add(std::size_t v, std::int32_t x) {
     auto& s = slot_[v];
     if (s.size == s.cap) {
       const std::int32_t cap = std::max(4, 2 * s.cap);
-      const std::int64_t start = static_cast<std::int64_t>(data_.size());
-      data_.resize(data_.size() + static_cast<std::size_t>(cap));
-      std::copy(data_.begin() + s.start, data_.begin() + s.start + s.size, data_.begin() + start);
-      s.start = start;
+      std::int32_t* fresh = allocate(cap);
+      std::copy(s.data, s.data + s.size, fresh);
+      s.data = fresh;
       s.cap = cap;
     }
-    data_[static_cast<std::size_t>(s.start + s.size++)] = x;
+    s.data[s.size++] = x;
   }
   void remove(std::size_t v, std::int32_t x) {
     auto& s = slot_[v];
     for (std::int32_t k = 0; k < s.size; ++k)
-      if (data_[static_cast<std::size_t>(s.start + k)] == x) {
-        data_[static_cast<std::size_t>(s.start + k)] = data_[static_cast<std::size_t>(s.start + s.size - 1)];
+      if (s.data[k] == x) {
+        s.data[k] = s.data[s.size - 1];
         --s.size;
         return;
       }
   }
   void clear(std::size_t v) { slot_[v].size = 0; }
+  // Bytes held by the pool (for the cost model).
+  std::size_t bytes() const {
+    std::lock_guard<std::mutex> lock(mutex_);
+    return slot_.size() * sizeof(Slot) + chunks_.size() * kChunk * sizeof(std::int32_t);
+  }
 
  private:
+  static constexpr std::size_t kChunk = std::size_t(1) << 20;  // ints per chunk (4 MB)
   struct Slot {
-    std::int64_t start;
+    std::int32_t* data;
     std::int32_t size, cap;
   };
+  struct Cursor {
+    std::int32_t* next = nullptr;
+    std::size_t left = 0;
+  };
+  std::int32_t* allocate(std::int32_t n) {
+    Cursor& c = cursor_.local();
+    if (c.left < static_cast<std::size_t>(n)) {
+      const std::size_t len = std::max(kChunk, static_cast<std::size_t>(n));
+      auto chunk = std::make_unique<std::int32_t[]>(len);
+      c.next = chunk.get();
+      c.left = len;
+      std::lock_guard<std::mutex> lock(mutex_);
+      chunks_.push_back(std::move(chunk));
+    }
+    std::int32_t* p = c.next;
+    c.next += n;
+    c.left -= static_cast<std::size_t>(n);
+    return p;
+  }
   std::vector<Slot> slot_;
-  std::vector<std::int32_t> data_;
+  std::vector<std::unique_ptr<std::int32_t[]>> chunks_;
+  tbb::enumerable_thread_specific<Cursor> cursor_;
+  mutable std::mutex mutex_;
 };
 
 }  // namespace hord::decimate

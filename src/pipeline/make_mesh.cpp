@@ -96,10 +96,12 @@ Result<MeshResultOf<D>> mesh_image(const LabelImage<D>& image, const MeshOptions
       dop.h_im = ro.h_im;
       dop.h_mi = ro.h_mi;
       dop.background = opt.background;
+      dop.block_voxels = opt.decimate_block;
       if (opt.progress) dop.progress = [&](double f) { opt.progress("decimate", f); };
       const decimate::Stats ds = decimate_mesh(lt, iso, rf, dop);
       out.decimation = {ds.attempts, ds.accepted, ds.rejected_stratum, ds.rejected_link, ds.rejected_quality,
-                        ds.rejected_mesh_to_image, ds.rejected_image_to_mesh, ds.rejected_manifold, ds.rejected_embedding, ds.passes};
+                        ds.rejected_mesh_to_image, ds.rejected_image_to_mesh, ds.rejected_manifold, ds.rejected_embedding, ds.passes,
+                        ds.deferred};
       stage_done(out, "decimate", t);
     }
     t = now();
@@ -150,7 +152,7 @@ nlohmann::json to_json(const MeshResultOf<D>& r, const MeshOptions& o) {
   j[D == 3 ? "surface_triangles" : "surface_segments"] = r.surface_facets;
   if (o.decimate) {
     const auto& d = r.decimation;
-    j["decimation"] = {{"passes", d.passes}, {"attempts", d.attempts}, {"accepted", d.accepted},
+    j["decimation"] = {{"passes", d.passes}, {"attempts", d.attempts}, {"accepted", d.accepted}, {"deferred", d.deferred},
                        {"rejected", {{"stratum", d.rejected_stratum}, {"link", d.rejected_link}, {"quality", d.rejected_quality},
                                      {"mesh_to_image", d.rejected_mesh_to_image}, {"image_to_mesh", d.rejected_image_to_mesh},
                                      {"single_manifold", d.rejected_manifold}, {"embedding", d.rejected_embedding}}}};

@@ -106,7 +106,7 @@ FidelityVerdict fidelity_splits(const FidelityInput<D>& in, std::vector<char>& s
   const double h_mi = detail::certify_limit(in.h_mi), h_im = detail::certify_limit(in.h_im);
   for (const auto& [label, ids] : per) {
     FaceTargets<D> image;
-    image.build(faces, ids.first, in.ref->grid.dims, in.ref->scale);
+    image.build(faces, ids.first, in.ref->grid.dims, in.ref->scale, &in.ref->grid, label, in.background);
     FacetTargets<D> mesh;
     mesh.build(facets, ids.second, u, iu, 0.0);
     // h(M_L, I_L): every surface facet of L within h_mi of L's voxel faces.

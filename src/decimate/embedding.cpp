@@ -1,0 +1,217 @@
+#include "decimate/embedding.hpp"
+
+#include <tbb/parallel_for.h>
+
+#include <cmath>
+#include <numbers>
+#include <optional>
+
+#include "geometry/distance.hpp"
+#include "geometry/intersect.hpp"
+#include "geometry/predicates.hpp"
+
+namespace hord::decimate {
+
+namespace {
+geom::I3 i3(const L3& p) { return {p[0], p[1], p[2]}; }
+}  // namespace
+
+template <class F>
+void OuterBoundary::for_cells(const State& s, const TriKey& t, F&& f) const {
+  L3 lo = s.pts[static_cast<std::size_t>(t.a)], hi = lo;
+  for (auto v : {t.b, t.c})
+    for (int k = 0; k < 3; ++k)
+      lo[k] = std::min(lo[k], s.pts[static_cast<std::size_t>(v)][k]), hi[k] = std::max(hi[k], s.pts[static_cast<std::size_t>(v)][k]);
+  for (std::int32_t z = lo[2] / cell_; z <= hi[2] / cell_; ++z)
+    for (std::int32_t y = lo[1] / cell_; y <= hi[1] / cell_; ++y)
+      for (std::int32_t x = lo[0] / cell_; x <= hi[0] / cell_; ++x)
+        f(static_cast<std::size_t>(x) + static_cast<std::size_t>(per_axis_) * (static_cast<std::size_t>(y) + static_cast<std::size_t>(per_axis_) * static_cast<std::size_t>(z)));
+}
+
+void OuterBoundary::build(const State& s, int root_level, std::int32_t cell, FaceScratch& scratch) {
+  cell_ = cell;
+  per_axis_ = std::max<std::int32_t>(1, ((std::int32_t(2) << root_level) + cell_) / cell_);
+  cells_.init(static_cast<std::size_t>(per_axis_) * static_cast<std::size_t>(per_axis_) * static_cast<std::size_t>(per_axis_));
+  Star st;
+  for (std::size_t v = 0; v < s.pts.size(); ++v) {
+    st.build(s, static_cast<std::int32_t>(v), scratch);
+    for (const auto& f : st.faces)
+      if (f.l1 == kOutside && static_cast<std::int32_t>(v) < std::min(f.x, f.y)) insert(s, tri_key(static_cast<std::int32_t>(v), f.x, f.y));
+  }
+}
+
+void OuterBoundary::insert(const State& s, const TriKey& t, std::vector<std::size_t>* dirty) {
+  for_cells(s, t, [&](std::size_t c) {
+    cells_.add(c, t.a);
+    cells_.add(c, t.b);
+    cells_.add(c, t.c);
+    if (dirty) dirty->push_back(c);
+  });
+}
+
+void OuterBoundary::compact(const State& s, std::vector<std::size_t>& cells) {
+  sort_unique(cells);
+  const Region all;
+  tbb::parallel_for(std::size_t(0), cells.size(), [&](std::size_t i) {
+    const std::size_t c = cells[i];
+    std::vector<TriKey> keep;
+    for (const std::int32_t* it = cells_.begin(c); it + 3 <= cells_.end(c); it += 3) {
+      const TriKey t{it[0], it[1], it[2]};
+      if (std::find(keep.begin(), keep.end(), t) == keep.end() && is_outer(s, t, all) == Tri::yes) keep.push_back(t);
+    }
+    cells_.clear(c);
+    for (const auto& t : keep) cells_.add(c, t.a), cells_.add(c, t.b), cells_.add(c, t.c);
+  });
+}
+
+Tri OuterBoundary::is_outer(const State& s, const TriKey& t, const Region& r) const {
+  std::int32_t v = -1;
+  for (auto x : {t.a, t.b, t.c})
+    if (r.contains(s.pts[static_cast<std::size_t>(x)])) {
+      v = x;
+      break;
+    }
+  if (v < 0) return Tri::unknown;
+  int holders = 0;
+  for (const std::int32_t* p = s.inc.begin(static_cast<std::size_t>(v)); p != s.inc.end(static_cast<std::size_t>(v)); ++p)
+    if (s.alive[static_cast<std::size_t>(*p)] && s.has(*p, t.a) && s.has(*p, t.b) && s.has(*p, t.c)) ++holders;
+  return holders == 1 ? Tri::yes : Tri::no;
+}
+
+Tri OuterBoundary::clash(const State& s, const TriKey& t, std::int32_t dying, const Region& r) const {
+  Tri out = Tri::no;
+  auto P = [&](std::int32_t v) { return i3(s.pts[static_cast<std::size_t>(v)]); };
+  L3 tlo = s.pts[static_cast<std::size_t>(t.a)], thi = tlo;
+  for (auto v : {t.b, t.c})
+    for (int k = 0; k < 3; ++k)
+      tlo[k] = std::min(tlo[k], s.pts[static_cast<std::size_t>(v)][k]), thi[k] = std::max(thi[k], s.pts[static_cast<std::size_t>(v)][k]);
+  for_cells(s, t, [&](std::size_t c) {
+    if (out == Tri::yes) return;
+    const std::int32_t* it = cells_.begin(c);
+    const std::int32_t* end = cells_.end(c);
+    for (; it + 3 <= end; it += 3) {
+      const TriKey o{it[0], it[1], it[2]};
+      if (o.a == dying || o.b == dying || o.c == dying) continue;
+      bool apart = false;  // boxes first: most candidates are far
+      for (int k = 0; k < 3 && !apart; ++k) {
+        const std::int32_t lo = std::min({s.pts[static_cast<std::size_t>(o.a)][k], s.pts[static_cast<std::size_t>(o.b)][k], s.pts[static_cast<std::size_t>(o.c)][k]});
+        const std::int32_t hi = std::max({s.pts[static_cast<std::size_t>(o.a)][k], s.pts[static_cast<std::size_t>(o.b)][k], s.pts[static_cast<std::size_t>(o.c)][k]});
+        apart = hi < tlo[k] || lo > thi[k];
+      }
+      if (apart) continue;
+      {
+        // Test each face once: in the cell holding the low corner of the
+        // overlap of its box with t's (the first such cell visited).
+        L3 olo{};
+        for (int k = 0; k < 3; ++k)
+          olo[k] = std::max(tlo[k], std::min({s.pts[static_cast<std::size_t>(o.a)][k], s.pts[static_cast<std::size_t>(o.b)][k],
+                                              s.pts[static_cast<std::size_t>(o.c)][k]}));
+        const std::size_t home = static_cast<std::size_t>(olo[0] / cell_) +
+                                 static_cast<std::size_t>(per_axis_) * (static_cast<std::size_t>(olo[1] / cell_) +
+                                                                        static_cast<std::size_t>(per_axis_) * static_cast<std::size_t>(olo[2] / cell_));
+        if (home != c) continue;
+      }
+      const std::array<std::int32_t, 3> tv{t.a, t.b, t.c}, ov{o.a, o.b, o.c};
+      int shared = 0;
+      std::int32_t sv = -1;
+      for (auto x : tv)
+        for (auto y : ov)
+          if (x == y) ++shared, sv = x;
+      if (shared >= 2) continue;  // along an edge: the fold check covers it
+      const Tri live = is_outer(s, o, r);
+      if (live == Tri::no) continue;
+      if (live == Tri::unknown) {
+        out = Tri::unknown;
+        continue;
+      }
+      bool meet;
+      if (shared == 1) {
+        std::array<geom::I3, 3> A, B;
+        A[0] = B[0] = P(sv);
+        int i = 1, j = 1;
+        for (auto x : tv)
+          if (x != sv) A[static_cast<std::size_t>(i++)] = P(x);
+        for (auto y : ov)
+          if (y != sv) B[static_cast<std::size_t>(j++)] = P(y);
+        meet = geom::triangles_meet_beyond_vertex(A, B);
+      } else {
+        meet = geom::triangles_intersect({P(t.a), P(t.b), P(t.c)}, {P(o.a), P(o.b), P(o.c)});
+      }
+      if (meet) {
+        out = Tri::yes;
+        return;
+      }
+    }
+  });
+  return out;
+}
+
+bool no_fold(const State& s, std::int32_t a, std::int32_t b, const Star& sa) {
+  auto after = [&](std::int32_t t) {  // vertices of tet t after the collapse, or nullopt if it dies
+    std::array<std::int32_t, 4> c = s.tets[static_cast<std::size_t>(t)];
+    const bool has_a = std::find(c.begin(), c.end(), a) != c.end(), has_b = std::find(c.begin(), c.end(), b) != c.end();
+    if (has_a && has_b) return std::optional<std::array<std::int32_t, 4>>{};
+    for (auto& v : c)
+      if (v == a) v = b;
+    return std::optional<std::array<std::int32_t, 4>>{c};
+  };
+  std::vector<std::pair<std::int32_t, std::int32_t>> edges;
+  for (auto t : sa.tets) {
+    auto c = after(t);
+    if (!c) continue;
+    for (int i = 0; i < 4; ++i)
+      for (int j = i + 1; j < 4; ++j) {
+        const std::int32_t x = (*c)[static_cast<std::size_t>(i)], y = (*c)[static_cast<std::size_t>(j)];
+        edges.emplace_back(std::min(x, y), std::max(x, y));
+      }
+  }
+  sort_unique(edges);
+  std::vector<std::int32_t> around, ov;
+  for (const auto& [p, q] : edges) {
+    // Tets around (p, q) after the collapse: from p's list, plus a's moved ones if p or q is b.
+    around.clear();
+    auto collect = [&](std::int32_t v) {
+      for (const std::int32_t* it = s.inc.begin(static_cast<std::size_t>(v)); it != s.inc.end(static_cast<std::size_t>(v)); ++it)
+        if (s.alive[static_cast<std::size_t>(*it)]) around.push_back(*it);
+    };
+    collect(p == a ? b : p);
+    if (p == b || q == b) collect(a);
+    sort_unique(around);
+    double sum = 0;
+    ov.clear();
+    int n = 0;
+    for (auto t : around) {
+      auto c = after(t);
+      if (!c) continue;
+      if (std::find(c->begin(), c->end(), p) == c->end() || std::find(c->begin(), c->end(), q) == c->end()) continue;
+      std::int32_t o[2];
+      int k = 0;
+      for (auto v : *c)
+        if (v != p && v != q) o[k++] = v;
+      // Dihedral angle at edge pq between the faces (p,q,o0) and (p,q,o1).
+      const auto& P = s.u[static_cast<std::size_t>(p)];
+      const auto& Q = s.u[static_cast<std::size_t>(q)];
+      const auto e = geom::sub<3>(Q, P);
+      auto perp = [&](std::int32_t v) {
+        auto w = geom::sub<3>(s.u[static_cast<std::size_t>(v)], P);
+        const double f = geom::dot<3>(w, e) / geom::dot<3>(e, e);
+        for (int x = 0; x < 3; ++x) w[x] -= f * e[x];
+        return w;
+      };
+      const auto w0 = perp(o[0]), w1 = perp(o[1]);
+      const auto cr = geom::cross(w0, w1);
+      sum += std::atan2(std::sqrt(geom::dot<3>(cr, cr)), geom::dot<3>(w0, w1));
+      ov.push_back(o[0]);
+      ov.push_back(o[1]);
+      ++n;
+    }
+    // Faces around the edge = distinct opposite vertices; a closed cycle has as many as tets.
+    sort_unique(ov);
+    const bool interior = static_cast<int>(ov.size()) == n;
+    const double two_pi = 2 * std::numbers::pi;
+    if (interior ? std::abs(sum - two_pi) > 1e-6 : sum > two_pi - 1e-9) return false;
+  }
+  return true;
+}
+
+}  // namespace hord::decimate

@@ -1,0 +1,48 @@
+// Embedding rules of a collapse a -> b on the outer boundary (the faces
+// against the unmeshed outside): the collapse may not fold the boundary
+// (no_fold) nor make it run into another part of itself (outer_clash). Inside
+// the mesh, positive orientation of every moved tetrahedron (quality_rule)
+// and the link condition already keep the mesh embedded.
+#pragma once
+#include <cstdint>
+#include <vector>
+
+#include "decimate/mesh_state.hpp"
+
+namespace hord::decimate {
+
+enum class Tri : std::uint8_t { yes, no, unknown };  // unknown: it would read outside the region
+
+// The outer boundary as a spatial index: a uniform grid of cells, each listing
+// the faces (vertex triples) overlapping it; faces are removed lazily (a
+// listed face that is no longer on the outer boundary is skipped). Cells are
+// aligned with block regions, so blocks edit disjoint cells.
+class OuterBoundary {
+ public:
+  // `cell` in half voxels; it must divide the block regions' bounds.
+  void build(const State& s, int root_level, std::int32_t cell, FaceScratch& scratch);
+  // Adds t; the cells it was added to are appended to `dirty` (if given).
+  void insert(const State& s, const TriKey& t, std::vector<std::size_t>* dirty = nullptr);
+  // Drops the faces no longer on the outer boundary from `cells` (between
+  // parallel phases: no other edits at the same time).
+  void compact(const State& s, std::vector<std::size_t>& cells);
+  // Is t still a face of exactly one alive tetrahedron? (Reads the star of
+  // one of its vertices that lies in the region, else unknown.)
+  Tri is_outer(const State& s, const TriKey& t, const Region& r) const;
+  // Does the new triangle t meet the outer boundary other than along its
+  // edges (faces holding `dying` excluded)? yes = clash.
+  Tri clash(const State& s, const TriKey& t, std::int32_t dying, const Region& r) const;
+  std::int32_t cell_size() const { return cell_; }
+
+ private:
+  template <class F>
+  void for_cells(const State& s, const TriKey& t, F&& f) const;
+  std::int32_t cell_ = 8, per_axis_ = 1;
+  VertexLists cells_;  // cell -> vertex triples
+};
+
+// After the collapse, the tetrahedra around every edge of the moved ones turn
+// by exactly 2π (interior edge) or less than 2π (boundary edge).
+bool no_fold(const State& s, std::int32_t a, std::int32_t b, const Star& sa);
+
+}  // namespace hord::decimate

@@ -1,0 +1,253 @@
+#include "decimate/fidelity_witnesses.hpp"
+
+#include <tbb/parallel_for.h>
+
+#include <algorithm>
+#include <cmath>
+
+#include "check/validity.hpp"
+#include "geometry/bvh.hpp"
+#include "geometry/distance.hpp"
+
+namespace hord::decimate {
+
+using detail::engine::BoxPiece;
+using detail::engine::FacetTargets;
+using detail::engine::SimplexPiece;
+
+namespace {
+
+std::vector<std::array<std::int64_t, 3>> ipoints_of(const std::vector<Vec<3>>& pts) {
+  std::vector<std::array<std::int64_t, 3>> ip(pts.size());
+  for (std::size_t i = 0; i < pts.size(); ++i)
+    for (int a = 0; a < 3; ++a) ip[i][a] = std::llround(pts[i][a] * detail::kPredicateScale);
+  return ip;
+}
+
+// Targets made of a few triangles (by vertex ids of the current mesh).
+FacetTargets<3> small_targets(const State& s, const std::vector<TriKey>& tris) {
+  std::vector<Vec<3>> uniq;
+  std::vector<detail::MeshFacet<3>> facets;
+  std::vector<std::int32_t> ids;
+  // Shared vertices must share ids for coplanar partners: merge by position.
+  auto id = [&](std::int32_t v) {
+    const auto& p = s.u[static_cast<std::size_t>(v)];
+    for (std::size_t j = 0; j < uniq.size(); ++j)
+      if (uniq[j] == p) return static_cast<std::int32_t>(j);
+    uniq.push_back(p);
+    return static_cast<std::int32_t>(uniq.size() - 1);
+  };
+  for (const auto& t : tris) {
+    ids.push_back(static_cast<std::int32_t>(facets.size()));
+    facets.push_back({0, 0, {id(t.a), id(t.b), id(t.c)}});
+  }
+  FacetTargets<3> ft;
+  ft.build(facets, ids, uniq, ipoints_of(uniq), 0.0);
+  return ft;
+}
+
+// Is face r within `bound` of the single triangle t? The distance to a
+// triangle is convex, so its maximum over a lattice piece is at a corner: this
+// is exactly what the engine decides with one target, without building one.
+bool certified_by_one(const State& s, const geom::BoxFace<3>& r, const TriKey& t, double bound) {
+  const auto& A = s.u[static_cast<std::size_t>(t.a)];
+  const auto& B = s.u[static_cast<std::size_t>(t.b)];
+  const auto& C = s.u[static_cast<std::size_t>(t.c)];
+  bool ok = true;
+  detail::for_each_lattice_piece<3>(r, [&](const geom::BoxFace<3>& q) {
+    if (!ok) return;
+    const auto piece = BoxPiece<3>::from(q);
+    for (const auto& c : piece.c)
+      if (std::sqrt(geom::point_triangle_dist2(c, A, B, C)) > bound) {
+        ok = false;
+        return;
+      }
+  });
+  return ok;
+}
+
+}  // namespace
+
+std::size_t FidelityWitnesses::bytes() const {
+  std::size_t b = entries_.capacity() * sizeof(WitnessEntry) + entries_of_.bytes() + frozen_.capacity();
+  for (const auto& [l, t] : image_)
+    b += t.rects.capacity() * (sizeof(geom::BoxFace<3>) + sizeof(std::int32_t) + sizeof(IVec<3>)) +
+         t.members.size() * 32 + t.bvh.nodes.capacity() * sizeof(t.bvh.nodes[0]) + t.bvh.order.capacity() * 4;
+  return b;
+}
+
+// Keeps the witnesses that can matter (within bound + diameter of the face),
+// nearest first, at most kWitnesses; true if a prefix of 1, 2 or all of them
+// certifies the face (the shortest: fewer witnesses, fewer re-certifications).
+bool FidelityWitnesses::certify_entry(const State& s, std::int32_t face, std::vector<TriKey>& cand,
+                                      std::array<TriKey, kWitnesses>& out, std::int8_t& n) const {
+  const auto rect = ref_->rect(ref_->faces[static_cast<std::size_t>(face)]);
+  const auto centre = BoxPiece<3>::from(rect).centre();
+  const double reach = h_im_ + ref_->face_diameter() + 1e-9;
+  sort_unique(cand);
+  std::vector<std::pair<double, TriKey>> d;
+  for (const auto& t : cand) {
+    const double x = geom::point_triangle_dist2(centre, s.u[static_cast<std::size_t>(t.a)], s.u[static_cast<std::size_t>(t.b)],
+                                                s.u[static_cast<std::size_t>(t.c)]);
+    if (x <= reach * reach) d.emplace_back(x, t);
+  }
+  // The kWitnesses nearest (ties by key), in order.
+  auto nearer = [](const auto& x, const auto& y) { return x.first < y.first || (x.first == y.first && x.second < y.second); };
+  if (d.size() > static_cast<std::size_t>(kWitnesses)) {
+    std::nth_element(d.begin(), d.begin() + kWitnesses, d.end(), nearer);
+    d.resize(kWitnesses);
+  }
+  std::sort(d.begin(), d.end(), nearer);
+  if (d.empty()) return false;
+  const double limit = detail::certify_limit(h_im_);
+  if (certified_by_one(s, rect, d[0].second, limit)) {
+    n = 1;
+    out[0] = d[0].second;
+    return true;
+  }
+  std::vector<TriKey> w;
+  for (const auto& [x, t] : d) w.push_back(t);
+  std::vector<std::pair<BoxPiece<3>, int>> stack;
+  for (std::size_t k : {std::size_t(2), w.size()}) {
+    if (k > w.size() || k < 2) continue;
+    const std::vector<TriKey> prefix(w.begin(), w.begin() + static_cast<std::ptrdiff_t>(k));
+    if (!detail::engine::certify_face<3>(rect, small_targets(s, prefix), limit, 1e-3, stack)) continue;
+    n = static_cast<std::int8_t>(k);
+    for (std::size_t j = 0; j < k; ++j) out[j] = prefix[j];
+    return true;
+  }
+  return false;
+}
+
+void FidelityWitnesses::add_refs(std::int32_t id) {
+  const auto& e = entries_[static_cast<std::size_t>(id)];
+  for (int k = 0; k < e.n; ++k) {
+    const auto& w = e.w[static_cast<std::size_t>(k)];
+    for (auto v : {w.a, w.b, w.c}) entries_of_.add(static_cast<std::size_t>(v), id);
+  }
+}
+
+void FidelityWitnesses::setup(const State& s, const detail::FidelityReference<3>& ref, double h_im, double h_mi,
+                              Label background, FaceScratch& scratch) {
+  ref_ = &ref;
+  h_im_ = h_im, h_mi_ = h_mi;
+  background_ = background;
+  std::map<std::int32_t, std::vector<std::int32_t>> faces_of_material;
+  for (std::size_t i = 0; i < ref.faces.size(); ++i) {
+    const auto& f = ref.faces[i];
+    for (std::int32_t l : {static_cast<std::int32_t>(f.below), static_cast<std::int32_t>(f.above)})
+      if (is_material(l)) faces_of_material[l].push_back(static_cast<std::int32_t>(i));
+  }
+  for (const auto& [l, ids] : faces_of_material)
+    image_[l].build(ref.faces, ids, ref.grid.dims, ref.scale, &ref.grid, static_cast<Label>(l), background);
+  // The boundary triangles of each material in the filled mesh.
+  std::map<std::int32_t, std::vector<TriKey>> tris;
+  {
+    Star st;
+    for (std::size_t v = 0; v < s.pts.size(); ++v) {
+      st.build(s, static_cast<std::int32_t>(v), scratch);
+      for (const auto& f : st.faces) {
+        if (f.l0 == f.l1 || static_cast<std::int32_t>(v) > std::min(f.x, f.y)) continue;  // each face once, at its lowest vertex
+        const TriKey k = tri_key(static_cast<std::int32_t>(v), f.x, f.y);
+        for (std::int32_t l : {f.l0, f.l1})
+          if (is_material(l)) tris[l].push_back(k);
+      }
+    }
+  }
+  entries_of_.init(s.pts.size());
+  frozen_.assign(s.pts.size(), 0);
+  for (const auto& [l, ids] : faces_of_material) {
+    auto& tl = tris[l];
+    // BVH over this material's triangles to find candidates near each face.
+    std::vector<geom::P<3>> lo(tl.size()), hi(tl.size());
+    for (std::size_t k = 0; k < tl.size(); ++k) {
+      const auto& a = s.u[static_cast<std::size_t>(tl[k].a)];
+      const auto& b = s.u[static_cast<std::size_t>(tl[k].b)];
+      const auto& c = s.u[static_cast<std::size_t>(tl[k].c)];
+      for (int x = 0; x < 3; ++x) lo[k][x] = std::min({a[x], b[x], c[x]}), hi[k][x] = std::max({a[x], b[x], c[x]});
+    }
+    geom::Bvh<3> bvh;
+    bvh.build(lo, hi);
+    std::vector<WitnessEntry> local(ids.size());
+    std::vector<char> ok(ids.size(), 0);
+    std::vector<std::vector<TriKey>> fallback(ids.size());
+    tbb::parallel_for(std::size_t(0), ids.size(), [&](std::size_t k) {
+      const auto rect = ref.rect(ref.faces[static_cast<std::size_t>(ids[k])]);
+      geom::P<3> qlo = rect.lo, qhi = rect.hi;
+      for (int x = 0; x < 3; ++x) qlo[x] -= h_im + 1e-9, qhi[x] += h_im + 1e-9;
+      std::vector<TriKey> cand;
+      bvh.overlapping(qlo, qhi, [&](std::int32_t t) { cand.push_back(tl[static_cast<std::size_t>(t)]); });
+      WitnessEntry e{l, ids[k], {}, 0};
+      ok[k] = certify_entry(s, ids[k], cand, e.w, e.n);
+      local[k] = e;
+      if (!ok[k]) fallback[k] = std::move(cand);
+    });
+    for (std::size_t k = 0; k < ids.size(); ++k) {
+      if (!ok[k]) {
+        // Certified only by many triangles: keep them all still.
+        for (const auto& t : fallback[k])
+          frozen_[static_cast<std::size_t>(t.a)] = frozen_[static_cast<std::size_t>(t.b)] = frozen_[static_cast<std::size_t>(t.c)] = 1;
+        continue;
+      }
+      const auto id = static_cast<std::int32_t>(entries_.size());
+      entries_.push_back(local[k]);
+      add_refs(id);
+    }
+  }
+}
+
+bool FidelityWitnesses::mesh_to_image_ok(const State& s, const std::vector<MovedTriangle>& moved) const {
+  std::vector<std::pair<SimplexPiece<3>, int>> stack;
+  const double limit = detail::certify_limit(h_mi_);
+  for (const auto& [t, ls] : moved)
+    for (auto l : ls) {
+      if (!is_material(l)) continue;
+      SimplexPiece<3> piece;
+      piece.c = {s.u[static_cast<std::size_t>(t.a)], s.u[static_cast<std::size_t>(t.b)], s.u[static_cast<std::size_t>(t.c)]};
+      auto it = image_.find(l);
+      if (it == image_.end() || !detail::engine::certify_piece<3>(piece, it->second, limit, 1e-3, stack)) return false;
+    }
+  return true;
+}
+
+Tri FidelityWitnesses::image_to_mesh(const State& s, std::int32_t a, const Star& b, const std::vector<MovedTriangle>& moved,
+                                     const Region& r, std::vector<std::pair<std::int32_t, WitnessEntry>>& updates) const {
+  updates.clear();
+  std::vector<std::int32_t> affected(entries_of_.begin(static_cast<std::size_t>(a)), entries_of_.end(static_cast<std::size_t>(a)));
+  sort_unique(affected);
+  std::vector<TriKey> cand;
+  for (auto id : affected) {
+    const WitnessEntry& e = entries_[static_cast<std::size_t>(id)];
+    bool hit = false, inside = true;
+    for (int k = 0; k < e.n; ++k) {
+      const auto& w = e.w[static_cast<std::size_t>(k)];
+      hit |= w.a == a || w.b == a || w.c == a;
+      for (auto v : {w.a, w.b, w.c}) inside &= r.contains(s.pts[static_cast<std::size_t>(v)]);
+    }
+    if (!hit) continue;
+    // The entry is edited only by the block whose region holds all its witnesses.
+    if (!inside) return Tri::unknown;
+    cand.clear();
+    for (int k = 0; k < e.n; ++k) {
+      const auto& w = e.w[static_cast<std::size_t>(k)];
+      if (w.a != a && w.b != a && w.c != a) cand.push_back(w);
+    }
+    for (const auto& [t, ls] : moved)
+      if (ls[0] == e.material || ls[1] == e.material) cand.push_back(t);
+    for (const auto& f : b.faces)
+      if (f.l0 != f.l1 && (f.l0 == e.material || f.l1 == e.material) && f.x != a && f.y != a) cand.push_back(tri_key(b.v, f.x, f.y));
+    WitnessEntry ne = e;
+    if (!certify_entry(s, e.face, cand, ne.w, ne.n)) return Tri::no;
+    updates.emplace_back(id, ne);
+  }
+  return Tri::yes;
+}
+
+void FidelityWitnesses::commit(const std::vector<std::pair<std::int32_t, WitnessEntry>>& updates) {
+  for (const auto& [id, ne] : updates) {
+    entries_[static_cast<std::size_t>(id)] = ne;
+    add_refs(id);
+  }
+}
+
+}  // namespace hord::decimate

@@ -1,0 +1,73 @@
+// Fidelity rules of a collapse a -> b (HORD §3.3, rule 2), per material L,
+// against the reference (native) voxel faces:
+//  - mesh_to_image_ok: every boundary triangle of L that moves is within
+//    h(M,I) of L's reference faces (certified by the branch-and-bound engine);
+//  - image_to_mesh: every reference face of L keeps a certificate that it is
+//    within h(I,M) of L's boundary: a few "witness" triangles (the shortest
+//    certifying prefix of its nearest ones). When a witness dies, the face is
+//    certified again from the surviving witnesses and the triangles around b.
+// Faces that no small witness set certifies freeze the vertices of their
+// candidate triangles (they never move off their strata).
+#pragma once
+#include <array>
+#include <cstdint>
+#include <map>
+#include <vector>
+
+#include "check/distance_engine.hpp"
+#include "check/fidelity_reference.hpp"
+#include "decimate/embedding.hpp"
+#include "decimate/mesh_state.hpp"
+
+namespace hord::decimate {
+
+constexpr int kWitnesses = 6;  // triangles remembered per reference face
+
+struct WitnessEntry {
+  std::int32_t material;
+  std::int32_t face;  // index into the reference's faces
+  std::array<TriKey, kWitnesses> w;
+  std::int8_t n;
+};
+
+// A boundary triangle (b, x, y) after the collapse, with its two labels.
+struct MovedTriangle {
+  TriKey t;
+  std::array<std::int32_t, 2> labels;
+};
+
+class FidelityWitnesses {
+ public:
+  void setup(const State& s, const detail::FidelityReference<3>& ref, double h_im, double h_mi, Label background,
+             FaceScratch& scratch);
+  bool frozen(std::int32_t v) const { return frozen_[static_cast<std::size_t>(v)] != 0; }
+
+  bool mesh_to_image_ok(const State& s, const std::vector<MovedTriangle>& moved) const;
+
+  // The entries that lose a witness (one holding a), certified again from
+  // their surviving witnesses, `moved`, and b's boundary triangles; written to
+  // `updates`. no: some face cannot be certified; unknown: an entry or
+  // witness lies outside the region (the collapse is left for a later pass).
+  Tri image_to_mesh(const State& s, std::int32_t a, const Star& b, const std::vector<MovedTriangle>& moved,
+                    const Region& r, std::vector<std::pair<std::int32_t, WitnessEntry>>& updates) const;
+  void commit(const std::vector<std::pair<std::int32_t, WitnessEntry>>& updates);
+
+  std::size_t entries() const { return entries_.size(); }
+  std::size_t bytes() const;
+
+ private:
+  bool is_material(std::int32_t l) const { return l != kOutside && l != static_cast<std::int32_t>(background_); }
+  bool certify_entry(const State& s, std::int32_t face, std::vector<TriKey>& cand, std::array<TriKey, kWitnesses>& out,
+                     std::int8_t& n) const;
+  void add_refs(std::int32_t id);
+
+  const detail::FidelityReference<3>* ref_ = nullptr;
+  double h_im_ = 1, h_mi_ = 1;
+  Label background_ = 0;
+  std::map<std::int32_t, detail::engine::FaceTargets<3>> image_;  // material -> its reference faces (M -> I)
+  std::vector<WitnessEntry> entries_;
+  VertexLists entries_of_;  // vertex -> entries that may use it
+  std::vector<char> frozen_;
+};
+
+}  // namespace hord::decimate

@@ -1,0 +1,149 @@
+// The tetrahedral mesh being decimated and the star of a vertex, shared by the
+// acceptance rules (quality_rule, strata, link_conditions, embedding,
+// fidelity_witnesses, single_manifold) and the driver (decimate.cpp).
+//
+// Points never move (a half-edge collapse a -> b only relabels a's
+// tetrahedra), so reading any point's position is always safe; tetrahedra and
+// per-vertex lists change only inside the region of the block being decimated.
+#pragma once
+#include <algorithm>
+#include <array>
+#include <cstdint>
+#include <vector>
+
+#include "decimate/vertex_lists.hpp"
+#include "hord/image.hpp"
+#include "octree/rooted_grid.hpp"
+
+namespace hord::decimate {
+
+using L3 = octree::Lattice<3>;
+constexpr std::int32_t kOutside = -1;  // the unmeshed outside, as a material of the strata
+constexpr std::int32_t kOmega = -2;    // the dummy vertex coned over a complex's boundary
+
+struct TriKey {
+  std::int32_t a, b, c;  // sorted
+  bool operator==(const TriKey&) const = default;
+  bool operator<(const TriKey& o) const { return a != o.a ? a < o.a : (b != o.b ? b < o.b : c < o.c); }
+};
+inline TriKey tri_key(std::int32_t x, std::int32_t y, std::int32_t z) {
+  if (x > y) std::swap(x, y);
+  if (y > z) std::swap(y, z);
+  if (x > y) std::swap(x, y);
+  return {x, y, z};
+}
+
+struct State {
+  std::vector<L3> pts;     // half-voxel lattice, root-local
+  std::vector<Vec<3>> u;   // u-space
+  std::vector<std::array<std::int32_t, 4>> tets;
+  std::vector<std::int32_t> lab;
+  std::vector<char> alive;
+  VertexLists inc;         // vertex -> tetrahedra (alive or not: filter with `alive`)
+
+  bool has(std::int32_t t, std::int32_t v) const {
+    const auto& c = tets[static_cast<std::size_t>(t)];
+    return c[0] == v || c[1] == v || c[2] == v || c[3] == v;
+  }
+};
+
+// A face around vertex v: the other two vertices and the labels on its sides.
+struct Face {
+  std::int32_t x, y;    // x < y
+  std::int32_t l0, l1;  // l1 = kOutside for a face on the outer boundary
+  std::int32_t t0;      // a tetrahedron holding it
+};
+
+// The alive tetrahedra around v.
+inline void tets_of(const State& s, std::int32_t v, std::vector<std::int32_t>& out) {
+  out.clear();
+  for (const std::int32_t* p = s.inc.begin(static_cast<std::size_t>(v)); p != s.inc.end(static_cast<std::size_t>(v)); ++p)
+    if (s.alive[static_cast<std::size_t>(*p)]) out.push_back(*p);
+}
+
+// The two vertices of tetrahedron c (holding a and b) off the edge ab.
+inline std::array<std::int32_t, 2> off_edge(const std::array<std::int32_t, 4>& c, std::int32_t a, std::int32_t b) {
+  std::array<std::int32_t, 2> o{};
+  int k = 0;
+  for (auto w : c)
+    if (w != a && w != b) o[static_cast<std::size_t>(k++)] = w;
+  return o;
+}
+
+// The faces containing v, each once, from its tetrahedra `tv`; `scratch` is
+// reused storage.
+struct FaceScratch {
+  struct F {
+    std::uint64_t key;  // x << 32 | y, x < y
+    std::int32_t t;
+  };
+  std::vector<F> fs;
+};
+inline void faces_of(const State& s, std::int32_t v, const std::vector<std::int32_t>& tv, std::vector<Face>& out,
+                     FaceScratch& scratch) {
+  auto& fs = scratch.fs;
+  fs.clear();
+  auto key = [](std::int32_t x, std::int32_t y) {
+    return x < y ? (static_cast<std::uint64_t>(x) << 32) | static_cast<std::uint32_t>(y)
+                 : (static_cast<std::uint64_t>(y) << 32) | static_cast<std::uint32_t>(x);
+  };
+  for (auto t : tv) {
+    const auto& c = s.tets[static_cast<std::size_t>(t)];
+    std::int32_t o[3];
+    int k = 0;
+    for (auto w : c)
+      if (w != v) o[k++] = w;
+    fs.push_back({key(o[0], o[1]), t});
+    fs.push_back({key(o[0], o[2]), t});
+    fs.push_back({key(o[1], o[2]), t});
+  }
+  std::sort(fs.begin(), fs.end(), [](const FaceScratch::F& p, const FaceScratch::F& q) {
+    return p.key != q.key ? p.key < q.key : p.t < q.t;
+  });
+  out.clear();
+  for (std::size_t i = 0; i < fs.size();) {
+    std::size_t j = i + 1;
+    while (j < fs.size() && fs[j].key == fs[i].key) ++j;
+    const std::int32_t l0 = s.lab[static_cast<std::size_t>(fs[i].t)];
+    const std::int32_t l1 = j - i >= 2 ? s.lab[static_cast<std::size_t>(fs[i + 1].t)] : kOutside;
+    out.push_back({static_cast<std::int32_t>(fs[i].key >> 32), static_cast<std::int32_t>(fs[i].key & 0xffffffffu), l0, l1, fs[i].t});
+    i = j;
+  }
+}
+
+template <class T>
+void sort_unique(std::vector<T>& v) {
+  std::sort(v.begin(), v.end());
+  v.erase(std::unique(v.begin(), v.end()), v.end());
+}
+
+// The star of a vertex: its alive tetrahedra and faces.
+struct Star {
+  std::int32_t v = -1;
+  std::vector<std::int32_t> tets;
+  std::vector<Face> faces;
+  void build(const State& s, std::int32_t vertex, FaceScratch& scratch) {
+    build_tets(s, vertex);
+    build_faces(s, scratch);
+  }
+  // In two steps: the tetrahedra are enough for the quality rule.
+  void build_tets(const State& s, std::int32_t vertex) {
+    v = vertex;
+    tets_of(s, vertex, tets);
+  }
+  void build_faces(const State& s, FaceScratch& scratch) { faces_of(s, v, tets, faces, scratch); }
+};
+
+// An axis-aligned box of the lattice: the region a block may read and edit.
+struct Region {
+  L3 lo{}, hi{};  // half-open [lo, hi)
+  bool everything = true;
+  bool contains(const L3& p) const {
+    if (everything) return true;
+    for (int a = 0; a < 3; ++a)
+      if (p[a] < lo[a] || p[a] >= hi[a]) return false;
+    return true;
+  }
+};
+
+}  // namespace hord::decimate
