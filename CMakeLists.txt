@@ -24,6 +24,7 @@ find_package(fmt REQUIRED)
 find_package(nlohmann_json REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(ZLIB REQUIRED)
+find_package(HDF5 REQUIRED COMPONENTS C)  # .xdmf output (libhdf5-dev)
 find_package(ITK REQUIRED COMPONENTS ITKIOImageBase ITKIONIFTI ITKIONRRD ITKIOMeta ITKIOPNG ITKIOTIFF)
 
 set(HORD_WARNINGS -Wall -Wextra -Wpedantic -Wshadow -Wconversion -Wno-sign-conversion)
@@ -47,7 +48,7 @@ target_include_directories(hord PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_
                                 PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_compile_options(hord PRIVATE ${HORD_WARNINGS})
 target_link_libraries(hord PUBLIC TBB::tbb fmt::fmt nlohmann_json::nlohmann_json
-                           PRIVATE ${ITK_LIBRARIES} ZLIB::ZLIB)
+                           PRIVATE ${ITK_LIBRARIES} ZLIB::ZLIB HDF5::HDF5)
 
 file(GLOB HORD_APP_SOURCES CONFIGURE_DEPENDS apps/*.cpp)
 add_executable(hord_cli ${HORD_APP_SOURCES})

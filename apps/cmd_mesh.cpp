@@ -21,10 +21,42 @@ struct MeshArgs {
   double angle = 15.0;
   std::optional<double> hausdorff, h_im, h_mi;
   bool mm = false, no_decimate = false, quiet = false, keep_background = false, no_verify = false, msh_binary = false;
+  bool no_facets = false;
   int threads = 0;
   int background = 0;
   int msh_version = 41;
 };
+
+// The "facet_tags" key of the report: the tag numbering (mesh_io.hpp) with
+// each tag's name, material pair and facet count, as written to `output`.
+template <int D>
+nlohmann::json facet_tags_json(const Mesh<D>& mesh, const MeshWriteOptions& wo, const std::string& output) {
+  nlohmann::json j;
+  auto format = mesh_format_from_path(output);
+  const bool carried = format && (*format == MeshFormat::Vtu || *format == MeshFormat::Msh ||
+                                  *format == MeshFormat::Medit || *format == MeshFormat::Xdmf);
+  j["written"] = wo.write_facets && carried;
+  if (!j["written"]) return j;
+  const FacetTags<D> ft = facet_tags(mesh, wo.outside_label);
+  j["background"] = wo.outside_label;
+  j["dimension"] = D - 1;
+  j["numbering"] = "tag t = 1, 2, ... numbers the material pairs (a, b), a <= b, that occur, sorted ascending; "
+                   "the outside counts as the background label";
+  j["total_facets"] = ft.facets.size();
+  switch (*format) {
+    case MeshFormat::Msh: j["carried_as"] = fmt::format("physical groups of dimension {} (tag = physical tag)", D - 1); break;
+    case MeshFormat::Medit: j["carried_as"] = fmt::format("{} with reference = tag", D == 3 ? "Triangles" : "Edges"); break;
+    case MeshFormat::Vtu: j["carried_as"] = fmt::format("{} (cell arrays facet_tag, material_a, material_b)", facets_vtu_path(output)); break;
+    default: j["carried_as"] = fmt::format("grid facet_tags (MeshTags; data in {})", xdmf_h5_path(output)); break;
+  }
+  j["tags"] = nlohmann::json::array();
+  for (std::size_t t = 0; t < ft.pairs.size(); ++t)
+    j["tags"].push_back({{"tag", t + 1},
+                         {"name", facet_tag_name(ft.pairs[t], ft.background)},
+                         {"materials", {ft.pairs[t][0], ft.pairs[t][1]}},
+                         {"facets", ft.begin[t + 1] - ft.begin[t]}});
+  return j;
+}
 
 template <int D>
 int mesh_and_write(const LabelImage<D>& im, const MeshArgs& a, std::chrono::steady_clock::time_point t0);
@@ -68,6 +100,7 @@ int mesh_and_write(const LabelImage<D>& im, const MeshArgs& a, std::chrono::stea
   wo.msh_version = a.msh_version;
   wo.msh_binary = a.msh_binary;
   wo.outside_label = a.background;
+  wo.write_facets = !a.no_facets;
   const auto tw = std::chrono::steady_clock::now();
   auto w = write_mesh(r->mesh, a.output, wo);
   if (!w) return fail(w.error());
@@ -88,6 +121,11 @@ int mesh_and_write(const LabelImage<D>& im, const MeshArgs& a, std::chrono::stea
                              d.rejected_mesh_to_image, d.rejected_image_to_mesh, d.rejected_manifold, d.rejected_embedding);
   }
   std::cout << fmt::format("output: {} {}, {} points -> {}\n", r->mesh.cells.size(), cells, r->mesh.points.size(), a.output);
+  const nlohmann::json facets = facet_tags_json(r->mesh, wo, a.output);
+  if (facets["written"])
+    std::cout << fmt::format("facet tags: {} {} in {} tags ({})\n", facets["total_facets"].get<std::size_t>(),
+                             D == 3 ? "triangles" : "segments", facets["tags"].size(),
+                             facets["carried_as"].get<std::string>());
   std::cout << cells << " per material:";
   int shown = 0;
   for (const auto& [l, n] : r->cells_per_material) {
@@ -119,6 +157,7 @@ int mesh_and_write(const LabelImage<D>& im, const MeshArgs& a, std::chrono::stea
     j["seconds_total"] = total;
     j["input"] = a.input;
     j["output"]["file"] = a.output;
+    j["facet_tags"] = facets;
     auto wr = write_json(a.report, j);
     if (!wr) return fail(wr.error());
   }
@@ -133,7 +172,7 @@ Register reg([](CLI::App& app, Context& ctx) {
   auto args = std::make_shared<MeshArgs>();
   auto* c = app.add_subcommand("mesh", "Mesh a label image with tetrahedra (3D) or triangles (2D)");
   c->add_option("INPUT", args->input, "label image")->required();
-  c->add_option("-o,--output", args->output, "output mesh (.vtu .msh .mesh .inp .stl .obj .ply)")->required();
+  c->add_option("-o,--output", args->output, "output mesh (.vtu .msh .mesh .inp .stl .obj .ply .xdmf)")->required();
   c->add_option("--angle", args->angle, "minimum dihedral (3D) or planar (2D) angle bound, degrees (default 15; at most 35.26 in 3D, 45 in 2D)");
   c->add_option("--slice", args->slice, "mesh one slice of a 3D image in 2D: x=K, y=K or z=K");
   auto* h = c->add_option("--hausdorff", args->hausdorff, "two-sided Hausdorff bound, both directions (default 1 voxel)");
@@ -148,6 +187,7 @@ Register reg([](CLI::App& app, Context& ctx) {
   c->add_flag("--no-verify", args->no_verify, "skip the final hord check of the result");
   c->add_option("--msh-version", args->msh_version, "Gmsh format: 41 or 22")->check(CLI::IsMember({22, 41}));
   c->add_flag("--msh-binary", args->msh_binary, "binary Gmsh file");
+  c->add_flag("--no-facets", args->no_facets, "do not write the tagged boundary facets (.msh .mesh .vtu .xdmf)");
   c->add_flag("-q,--quiet", args->quiet, "no progress output");
   c->callback([args, &ctx] { ctx.result = run(*args); });
 });

@@ -8,6 +8,8 @@
 //   .mesh  Medit ASCII, reference = label
 //   .inp   Abaqus, one element set per label: ELSET=MAT<label> (MATm<-label> for
 //          negative labels), C3D4 tetrahedra or CPS3 triangles
+//   .xdmf  XDMF 3 + HDF5 (OUT.h5), the dolfinx layout (see "XDMF" below);
+//          write only
 // Interface surfaces (one label pair per facet) of a volume mesh:
 //   .stl   binary STL (float32), all interfaces in one file; the 16-bit
 //          attribute word of a triangle is the index of its label pair among
@@ -38,6 +40,52 @@
 // 3D, surface in 2D) per label, with the physical tag as both its entity tag
 // and its physical tag; in 2.2 both element tags are the physical tag.
 //
+// Facet tags (MeshWriteOptions::write_facets; `hord mesh` writes them unless
+// --no-facets): every boundary facet of the volume mesh (triangle in 3D,
+// segment in 2D) once, tagged by the unordered pair of materials on its two
+// sides, the outside of the mesh counting as the material outside_label (the
+// background). A facet is a boundary facet when its two sides differ, or when
+// it lies on the hull of the mesh (then one side is the outside). Pairs are
+// (a, b) with a <= b; tag t = 1, 2, ... numbers the pairs that occur, sorted
+// ascending by (a, b) (so with background 0 and positive labels the
+// boundary_A tags come first, by A). Names (facet_tag_name): "boundary_A" when
+// one side is the background and the other A (also A == background, for hull
+// facets of background cells kept with --keep-background),
+// "interface_A_B" (A < B) otherwise. Orientation: a boundary facet's normal
+// points out of its material into the background, an interface facet's from
+// A into B (A < B) (normals as in InterfaceMesh). In each format:
+//   .msh 4.1  one entity of dimension D-1 per tag (entity tag = physical tag =
+//             facet tag), named by facet_tag_name in $PhysicalNames; the volume
+//             entity of label L lists, as its bounding entities, the facet
+//             entities of the pairs containing L (+tag when the facet normals
+//             point out of L, -tag otherwise). Nodes on tagged facets are
+//             written in the block of the first facet entity using them.
+//             Facet elements (triangles / lines) follow the cells, element tag =
+//             number of cells + 1 + index of the facet (in tag order).
+//   .msh 2.2  the same facet elements with both element tags = facet tag.
+//   .mesh     Triangles (3D) or Edges (2D) with reference = facet tag.
+//   .vtu      a second file OUT_facets.vtu next to OUT.vtu: all the points of
+//             OUT.vtu (same indices), the facets as triangles / lines with cell
+//             arrays "facet_tag", "material_a" (the side the normal points away
+//             from) and "material_b" (the side it points into).
+//   .xdmf     the grid "facet_tags" (see below).
+//   .inp, surface formats: no facet tags.
+//
+// XDMF (.xdmf + HDF5 OUT.h5 next to it, in the layout dolfinx's XDMFFile
+// reads): three Uniform grids in one Domain, each with its own Geometry
+// (dataset /Mesh/mesh/geometry, float64, N x 3 in 3D or N x 2 in 2D, "XYZ" /
+// "XY") so that readers of single grids (meshio, ParaView) can open any:
+//   "mesh"        Tetrahedron / Triangle topology /Mesh/mesh/topology (int64)
+//   "cell_tags"   the same topology, cell Attribute "cell_tags" =
+//                 /MeshTags/cell_tags/Values (int32) = the material labels
+//   "facet_tags"  (with write_facets) Triangle / Polyline topology
+//                 /MeshTags/facet_tags/topology (int64, indices of the mesh
+//                 points), cell Attribute "facet_tags" =
+//                 /MeshTags/facet_tags/Values (int32) = the facet tags.
+// dolfinx: read_mesh(name="mesh"), read_meshtags(mesh, name="cell_tags"),
+// and after mesh.topology.create_connectivity(tdim - 1, tdim),
+// read_meshtags(mesh, name="facet_tags").
+//
 // All writers write world coordinates (full double precision in every format
 // but STL, which is float32), validate the mesh first (an index out of range
 // or a labels/cells size mismatch is an error, not a crash), and create each
@@ -46,15 +94,17 @@
 #pragma once
 #include <cstddef>
 #include <cstdint>
+#include <array>
 #include <string>
 #include <variant>
+#include <vector>
 
 #include "hord/error.hpp"
 #include "hord/mesh.hpp"
 
 namespace hord {
 
-enum class MeshFormat { Vtu, Msh, Medit, Abaqus, Stl, Obj, Ply };
+enum class MeshFormat { Vtu, Msh, Medit, Abaqus, Stl, Obj, Ply, Xdmf };
 
 // Format from the file extension (case-insensitive); error for unknown ones.
 Result<MeshFormat> mesh_format_from_path(const std::string& path);
@@ -64,8 +114,33 @@ struct MeshWriteOptions {
   int msh_version = 41;             // 41 or 22
   bool msh_binary = false;
   bool split_interfaces = false;    // .stl/.obj/.ply: one file per interface, PATH_stem_A_B.ext
-  std::int32_t outside_label = 0;   // label of the unmeshed outside for interfaces
+  std::int32_t outside_label = 0;   // label of the unmeshed outside for interfaces and facet tags
+  bool write_facets = false;        // facet tags (see above) in .msh .mesh .vtu .xdmf
 };
+
+// The tagged boundary facets of a volume mesh (see "Facet tags" above).
+template <int D>
+struct FacetTags {
+  std::int32_t background = 0;
+  std::vector<std::array<std::int32_t, 2>> pairs;    // tag t is pairs[t - 1]; a <= b; ascending
+  std::vector<std::size_t> begin;                    // facets of tag t: [begin[t - 1], begin[t])
+  std::vector<std::array<std::int32_t, D>> facets;   // mesh point indices, grouped by tag
+  std::vector<std::int32_t> tags;                    // per facet, 1-based
+  std::vector<std::array<std::int32_t, 2>> sides;    // per facet: normal points from sides[0] into sides[1]
+};
+
+// Facet tags of `mesh`, the outside being `background`. Facets of a tag keep
+// the order of their cells (cell index, then local facet). Throws Failure on
+// a facet shared by three or more cells.
+template <int D>
+FacetTags<D> facet_tags(const Mesh<D>& mesh, std::int32_t background);
+
+// "boundary_A" or "interface_A_B" (see above).
+std::string facet_tag_name(const std::array<std::int32_t, 2>& pair, std::int32_t background);
+
+// OUT.vtu -> OUT_facets.vtu; OUT.xdmf -> OUT.h5 (the second file of a format).
+std::string facets_vtu_path(const std::string& vtu_path);
+std::string xdmf_h5_path(const std::string& xdmf_path);
 
 template <int D>
 Result<void> write_mesh(const Mesh<D>& mesh, const std::string& path, const MeshWriteOptions& options = {});

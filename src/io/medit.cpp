@@ -1,5 +1,6 @@
 // Medit ASCII (.mesh): reader and writer. Reference of a cell = its label;
-// vertices are written with reference 0. Coordinates use the shortest
+// vertices are written with reference 0; facet tags (optional) as Triangles
+// (3D) or Edges (2D) with reference = facet tag. Coordinates use the shortest
 // representation that reads back to the same double.
 #include "io/mesh_io_impl.hpp"
 #include "io/text_scan.hpp"
@@ -106,7 +107,7 @@ RawMesh read_medit(std::string_view text, const MeshReadOptions& options) {
 }
 
 template <int D>
-void write_medit(const Mesh<D>& mesh, const std::string& path) {
+void write_medit(const Mesh<D>& mesh, const FacetTags<D>* facets, const std::string& path) {
   OutFile f(path);
   BufferedOut w(f);
   fmt::format_to(w.out(), "MeshVersionFormatted 2\nDimension {}\n\nVertices\n{}\n", D, mesh.points.size());
@@ -125,12 +126,23 @@ void write_medit(const Mesh<D>& mesh, const std::string& path) {
       fmt::format_to(w.out(), FMT_COMPILE("{} {} {} {}\n"), v[0] + 1, v[1] + 1, v[2] + 1, mesh.labels[c]);
     w.maybe_flush();
   }
+  if (facets) {
+    fmt::format_to(w.out(), "\n{}\n{}\n", D == 3 ? "Triangles" : "Edges", facets->facets.size());
+    for (std::size_t j = 0; j < facets->facets.size(); ++j) {
+      const auto& v = facets->facets[j];
+      if constexpr (D == 3)
+        fmt::format_to(w.out(), FMT_COMPILE("{} {} {} {}\n"), v[0] + 1, v[1] + 1, v[2] + 1, facets->tags[j]);
+      else
+        fmt::format_to(w.out(), FMT_COMPILE("{} {} {}\n"), v[0] + 1, v[1] + 1, facets->tags[j]);
+      w.maybe_flush();
+    }
+  }
   w.print("\nEnd\n");
   w.flush();
   f.close();
 }
 
-template void write_medit<2>(const Mesh<2>&, const std::string&);
-template void write_medit<3>(const Mesh<3>&, const std::string&);
+template void write_medit<2>(const Mesh<2>&, const FacetTags<2>*, const std::string&);
+template void write_medit<3>(const Mesh<3>&, const FacetTags<3>*, const std::string&);
 
 }  // namespace hord::io

@@ -9,6 +9,7 @@
 #include <cerrno>
 #include <cmath>
 #include <cstring>
+#include <optional>
 
 #include "hord/mesh_io.hpp"
 #include "io/mesh_io_impl.hpp"
@@ -205,9 +206,10 @@ Result<MeshFormat> mesh_format_from_path(const std::string& path) {
   if (ext == ".stl") return MeshFormat::Stl;
   if (ext == ".obj") return MeshFormat::Obj;
   if (ext == ".ply") return MeshFormat::Ply;
+  if (ext == ".xdmf") return MeshFormat::Xdmf;
   if (ext == ".meshb") return Error{path + ": binary Medit (.meshb) is not supported; use .mesh"};
-  if (ext.empty()) return Error{path + ": no file extension (expected .vtu .msh .mesh .inp .stl .obj .ply)"};
-  return Error{path + ": unknown mesh format '" + ext + "' (expected .vtu .msh .mesh .inp .stl .obj .ply)"};
+  if (ext.empty()) return Error{path + ": no file extension (expected .vtu .msh .mesh .inp .stl .obj .ply .xdmf)"};
+  return Error{path + ": unknown mesh format '" + ext + "' (expected .vtu .msh .mesh .inp .stl .obj .ply .xdmf)"};
 }
 
 const char* format_name(MeshFormat f) {
@@ -219,6 +221,7 @@ const char* format_name(MeshFormat f) {
     case MeshFormat::Stl: return "stl";
     case MeshFormat::Obj: return "obj";
     case MeshFormat::Ply: return "ply";
+    case MeshFormat::Xdmf: return "xdmf";
   }
   return "?";
 }
@@ -229,20 +232,53 @@ Result<void> write_mesh(const Mesh<D>& mesh, const std::string& path, const Mesh
   if (!format) return Error{format.error()};
   if (std::string e = io::check_options(options); !e.empty()) return Error{path + ": " + e};
   if (std::string e = io::check_mesh(mesh); !e.empty()) return Error{path + ": invalid mesh: " + e};
+  // Facet tags for the formats that carry them.
+  std::optional<FacetTags<D>> tags;
+  const bool tagged_format = *format == MeshFormat::Vtu || *format == MeshFormat::Msh ||
+                             *format == MeshFormat::Medit || *format == MeshFormat::Xdmf;
+  if (options.write_facets && tagged_format) {
+    auto t = catch_failure(path, [&] { return facet_tags(mesh, options.outside_label); });
+    if (!t) return Error{t.error()};
+    tags = std::move(*t);
+  }
+  const FacetTags<D>* ft = tags ? &*tags : nullptr;
   switch (*format) {
     case MeshFormat::Vtu:
+      if (!ft)
+        return write_atomically(path, [&](const std::string& tmp) -> Result<void> {
+          io::write_vtu<D>(mesh, tmp);
+          return {};
+        });
+      // Two files: the facets file is renamed into place first, then the mesh.
       return write_atomically(path, [&](const std::string& tmp) -> Result<void> {
         io::write_vtu<D>(mesh, tmp);
-        return {};
+        return write_atomically(facets_vtu_path(path), [&](const std::string& tmp_facets) -> Result<void> {
+          io::write_vtu_facets<D>(mesh, *ft, tmp_facets);
+          return {};
+        });
       });
+    case MeshFormat::Xdmf: {
+      // The HDF5 file is renamed into place first, so an .xdmf never refers
+      // to a missing or partial .h5.
+      const std::string h5 = xdmf_h5_path(path);
+      const std::size_t slash = h5.find_last_of('/');
+      const std::string h5_name = slash == std::string::npos ? h5 : h5.substr(slash + 1);
+      return write_atomically(path, [&](const std::string& tmp) -> Result<void> {
+        io::write_xdmf_text<D>(mesh, ft, h5_name, tmp);
+        return write_atomically(h5, [&](const std::string& tmp_h5) -> Result<void> {
+          io::write_xdmf_h5<D>(mesh, ft, tmp_h5);
+          return {};
+        });
+      });
+    }
     case MeshFormat::Msh:
       return write_atomically(path, [&](const std::string& tmp) -> Result<void> {
-        io::write_msh<D>(mesh, tmp, options);
+        io::write_msh<D>(mesh, ft, tmp, options);
         return {};
       });
     case MeshFormat::Medit:
       return write_atomically(path, [&](const std::string& tmp) -> Result<void> {
-        io::write_medit<D>(mesh, tmp);
+        io::write_medit<D>(mesh, ft, tmp);
         return {};
       });
     case MeshFormat::Abaqus:

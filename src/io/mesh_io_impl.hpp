@@ -41,10 +41,22 @@ void write_vtu_boxes(const std::vector<Vec<D>>& points, const std::vector<std::a
                      const std::string& path);
 template <int D>
 void write_vtu(const InterfaceMesh<D>& surface, const std::string& path);
+// `facets` (may be null): facet tags to write with the mesh.
 template <int D>
-void write_msh(const Mesh<D>& mesh, const std::string& path, const MeshWriteOptions& options);
+void write_msh(const Mesh<D>& mesh, const FacetTags<D>* facets, const std::string& path,
+               const MeshWriteOptions& options);
 template <int D>
-void write_medit(const Mesh<D>& mesh, const std::string& path);
+void write_medit(const Mesh<D>& mesh, const FacetTags<D>* facets, const std::string& path);
+// The facet file of a .vtu (facets_vtu_path): all mesh points, facets with
+// cell arrays facet_tag, material_a, material_b.
+template <int D>
+void write_vtu_facets(const Mesh<D>& mesh, const FacetTags<D>& facets, const std::string& path);
+// XDMF text (h5_name: the HDF5 file name as the XDMF refers to it) and its HDF5 file.
+template <int D>
+void write_xdmf_text(const Mesh<D>& mesh, const FacetTags<D>* facets, const std::string& h5_name,
+                     const std::string& path);
+template <int D>
+void write_xdmf_h5(const Mesh<D>& mesh, const FacetTags<D>* facets, const std::string& path);
 template <int D>
 void write_abaqus(const Mesh<D>& mesh, const std::string& path);
 

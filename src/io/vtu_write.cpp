@@ -124,6 +124,14 @@ void write_vtu(const InterfaceMesh<D>& s, const std::string& path) {
 }
 
 template <int D>
+void write_vtu_facets(const Mesh<D>& mesh, const FacetTags<D>& ft, const std::string& path) {
+  std::vector<std::int32_t> a(ft.sides.size()), b(ft.sides.size());
+  for (std::size_t i = 0; i < ft.sides.size(); ++i) a[i] = ft.sides[i][0], b[i] = ft.sides[i][1];
+  write_vtu_file<D, D>(path, mesh.points, nullptr, ft.facets, nullptr, D == 3 ? kVtkTriangle : kVtkLine,
+                       {{"facet_tag", &ft.tags}, {"material_a", &a}, {"material_b", &b}});
+}
+
+template <int D>
 void write_vtu_boxes(const std::vector<Vec<D>>& points, const std::vector<std::array<std::int32_t, 1 << D>>& cells,
                      const std::vector<std::pair<std::string, std::vector<std::int32_t>>>& arrays,
                      const std::string& path) {
@@ -137,6 +145,8 @@ template void write_vtu_boxes<2>(const std::vector<Vec<2>>&, const std::vector<s
                                  const std::vector<std::pair<std::string, std::vector<std::int32_t>>>&, const std::string&);
 template void write_vtu_boxes<3>(const std::vector<Vec<3>>&, const std::vector<std::array<std::int32_t, 8>>&,
                                  const std::vector<std::pair<std::string, std::vector<std::int32_t>>>&, const std::string&);
+template void write_vtu_facets<2>(const Mesh<2>&, const FacetTags<2>&, const std::string&);
+template void write_vtu_facets<3>(const Mesh<3>&, const FacetTags<3>&, const std::string&);
 template void write_vtu<2>(const Mesh<2>&, const std::string&);
 template void write_vtu<3>(const Mesh<3>&, const std::string&);
 template void write_vtu<2>(const InterfaceMesh<2>&, const std::string&);
