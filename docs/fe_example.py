@@ -205,7 +205,9 @@ def main():
     print(f"Dirichlet: u = 0 on {b['name']} (tag {b['tag']}, {b['facets']} facets), "
           f"u = 1 on {i['name']} (tag {i['tag']}, {i['facets']} facets)", flush=True)
     meshes = [("hord " + a.hord_args, hord_xdmf, hord_tags, t_hord)]
-    if a.cgal:
+    if a.cgal and not (os.path.exists(a.cgal) and a.to_inr and os.path.exists(a.to_inr)):
+        print(f"CGAL comparison skipped: {a.cgal} or --to-inr not built (bench/cgal_mesh3 needs libcgal-dev)")
+    elif a.cgal:
         inr = os.path.join(a.tmp, "fe_image.inr")
         run([a.to_inr, image, inr], "to_inr")
         cgal_mesh = os.path.join(a.tmp, "fe_cgal.mesh")

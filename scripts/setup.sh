@@ -8,7 +8,8 @@ cd "$(dirname "$0")/.."
 
 build_pkgs=(g++ cmake ninja-build pkg-config zlib1g-dev libinsighttoolkit5-dev libtbb-dev libcli11-dev
             nlohmann-json3-dev libfmt-dev libgtest-dev libgmock-dev libbenchmark-dev libhdf5-dev)
-test_pkgs=(python3 python3-numpy python3-meshio python3-gmsh python3-vtk9 mricron-data libcgal-demo libcgal-dev)
+test_pkgs=(python3 python3-numpy python3-meshio python3-gmsh python3-vtk9 python3-h5py python3-dolfinx mricron-data
+           libcgal-demo libcgal-dev)
 
 pkgs=("${build_pkgs[@]}")
 [[ "${1:-}" == "--tests" ]] && pkgs+=("${test_pkgs[@]}")

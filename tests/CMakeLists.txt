@@ -39,7 +39,7 @@ foreach(src ${HORD_TEST_SOURCES})
   target_link_libraries(${name} PRIVATE hord_test_support GTest::gtest_main)
   target_compile_options(${name} PRIVATE ${HORD_WARNINGS})
   add_dependencies(${name} hord_cli hord_testtool)
-  if(name STREQUAL "test_facet_tags")  # reads the .h5 of .xdmf output back
+  if(name MATCHES "facet_tags")  # reads the .h5 of .xdmf output back
     target_link_libraries(${name} PRIVATE HDF5::HDF5)
   endif()
   if(name MATCHES "realdata")
@@ -59,3 +59,14 @@ foreach(py ${HORD_PY_TESTS})
                    --testtool $<TARGET_FILE:hord_testtool> --tmp ${CMAKE_BINARY_DIR}/test_tmp)
   set_tests_properties(py_${name} PROPERTIES LABELS python)
 endforeach()
+
+# The solved FE example (docs/fe-example.md, docs/fe_example.py) on a small
+# phantom: hord's XDMF and CGAL Mesh_3's mesh (bench/cgal_mesh3, when built)
+# read by dolfinx, CG + AMG. Exit 77 (skipped) where python3-dolfinx is missing.
+add_test(NAME py_fe_example
+         COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/docs/fe_example.py
+                 --hord $<TARGET_FILE:hord_cli> --testtool $<TARGET_FILE:hord_testtool>
+                 --cgal ${CMAKE_BINARY_DIR}/bin/cgal_mesh3 --to-inr ${CMAKE_BINARY_DIR}/bin/to_inr
+                 --phantom nested --size 32 --hord-args "--angle 15 --hausdorff 1"
+                 --tmp ${CMAKE_BINARY_DIR}/test_tmp/fe_example)
+set_tests_properties(py_fe_example PROPERTIES LABELS python SKIP_RETURN_CODE 77)

@@ -146,3 +146,41 @@ TEST(Cli, Mesh2DThenCheck) {
     EXPECT_FALSE(std::filesystem::exists(none));
   }
 }
+
+// Facet tags: on by default (report key "facet_tags", extra facet elements in
+// the .msh, a _facets.vtu, an .h5 next to the .xdmf), off with --no-facets.
+TEST(Cli, FacetTagsAndNoFacets) {
+  const auto img = tmp_path("nested.nii.gz");
+  ASSERT_EQ(run(kCli, "phantom nested --size 16 -o " + img).code, 0);
+  const auto msh = tmp_path("n.msh"), rep = tmp_path("n.json");
+  auto r = run(kCli, "mesh " + img + " -o " + msh + " --angle 15 --hausdorff 1 -q --no-verify --report " + rep);
+  ASSERT_EQ(r.code, 0) << r.out << r.err;
+  EXPECT_NE(r.out.find("facet tags: "), std::string::npos) << r.out;
+  std::ifstream f(rep);
+  const std::string text((std::istreambuf_iterator<char>(f)), std::istreambuf_iterator<char>());
+  // Three nested spheres: boundary_1 (outermost against the background) and the interfaces 1|2, 2|3.
+  for (const char* name : {"\"boundary_1\"", "\"interface_1_2\"", "\"interface_2_3\"", "\"written\": true"})
+    EXPECT_NE(text.find(name), std::string::npos) << name << "\n" << text.substr(0, 400);
+  MeshReadInfo info;
+  ASSERT_TRUE(read_mesh(msh, {}, &info).ok());
+  EXPECT_GT(info.ignored_cells, 0u);  // the facet triangles
+
+  r = run(kCli, "mesh " + img + " -o " + msh + " --angle 15 --hausdorff 1 -q --no-verify --no-facets --report " + rep);
+  ASSERT_EQ(r.code, 0) << r.out << r.err;
+  EXPECT_EQ(r.out.find("facet tags: "), std::string::npos) << r.out;
+  ASSERT_TRUE(read_mesh(msh, {}, &info).ok());
+  EXPECT_EQ(info.ignored_cells, 0u);
+  std::ifstream g(rep);
+  const std::string off((std::istreambuf_iterator<char>(g)), std::istreambuf_iterator<char>());
+  EXPECT_NE(off.find("\"written\": false"), std::string::npos);
+
+  // Two-file formats.
+  const auto vtu = tmp_path("n.vtu"), xdmf = tmp_path("n.xdmf");
+  ASSERT_EQ(run(kCli, "mesh " + img + " -o " + vtu + " --angle 15 -q --no-verify").code, 0);
+  EXPECT_TRUE(std::filesystem::exists(tmp_path("n_facets.vtu")));
+  ASSERT_EQ(run(kCli, "mesh " + img + " -o " + xdmf + " --angle 15 -q --no-verify").code, 0);
+  EXPECT_TRUE(std::filesystem::exists(tmp_path("n.h5")));
+  std::filesystem::remove(tmp_path("n_facets.vtu"));
+  ASSERT_EQ(run(kCli, "mesh " + img + " -o " + vtu + " --angle 15 -q --no-verify --no-facets").code, 0);
+  EXPECT_FALSE(std::filesystem::exists(tmp_path("n_facets.vtu")));
+}

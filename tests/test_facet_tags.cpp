@@ -7,6 +7,7 @@
 // readers still read the volume unchanged, and multi-file formats are created
 // atomically. Real readers (meshio, gmsh, VTK, dolfinx) are in
 // tests/python/test_facet_tags.py.
+#include <fmt/format.h>
 #include <gtest/gtest.h>
 #include <hdf5.h>
 
@@ -419,7 +420,9 @@ std::vector<std::int64_t> read_h5(const std::string& path, const char* name, std
   dims->assign(2, 0);
   H5Sget_simple_extent_dims(s, dims->data(), nullptr);
   std::vector<std::int64_t> v((*dims)[0] * (*dims)[1]);
-  if (!v.empty()) EXPECT_GE(H5Dread(d, H5T_NATIVE_INT64, H5S_ALL, H5S_ALL, H5P_DEFAULT, v.data()), 0);
+  if (!v.empty()) {
+    EXPECT_GE(H5Dread(d, H5T_NATIVE_INT64, H5S_ALL, H5S_ALL, H5P_DEFAULT, v.data()), 0);
+  }
   H5Sclose(s);
   H5Dclose(d);
   H5Fclose(f);

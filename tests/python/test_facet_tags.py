@@ -3,7 +3,8 @@
 
 For a 3D phantom, a 3D random image and a 2D phantom, `hord mesh` writes
 .vtu (+ _facets.vtu), .msh 4.1 ASCII, .msh 2.2 binary, .msh 4.1 binary,
-.mesh and .xdmf (+ .h5), each with --report. The expected facets are computed
+.mesh and .xdmf (+ .h5), each with --report (the .vtu and .xdmf by hord mesh, the others from the
+.vtu by hord_testtool tag-mesh, which calls the same writers). The expected facets are computed
 here from the volume cells alone (numpy): every face of one cell (against the
 outside = background 0) or of two cells with different labels, keyed by its
 vertex coordinates, with its unordered label pair. Then:
@@ -112,7 +113,7 @@ def single_grid_files(xdmf):
     return out
 
 
-def check_case(name, image, dim, tmp, hord, dolfinx_ok):
+def check_case(name, image, dim, tmp, hord, testtool, dolfinx_ok):
     base = os.path.join(tmp, f"ft_{name}")
     outs = {
         "vtu": (f"{base}.vtu", []),
@@ -123,12 +124,23 @@ def check_case(name, image, dim, tmp, hord, dolfinx_ok):
         "xdmf": (f"{base}.xdmf", []),
     }
     reports = {}
-    for key, (path, extra) in outs.items():
+    # hord mesh writes the .vtu and the .xdmf; the other formats are written
+    # from the .vtu by `hord_testtool tag-mesh` (read_mesh, then write_mesh
+    # with facet tags: the same writer code hord mesh calls), which saves
+    # meshing the image six times.
+    for key in ("vtu", "xdmf"):
+        path, extra = outs[key]
         rep = f"{path}.json"
         run(hord, "mesh", image, "-o", path, "--angle", "15", "--hausdorff", "1", "-q", "--no-verify",
             "--report", rep, *extra)
         with open(rep) as f:
             reports[key] = json.load(f)["facet_tags"]
+    for key in ("msh41", "msh22b", "msh41b", "medit"):
+        path, extra = outs[key]
+        rep = f"{path}.json"
+        run(testtool, "tag-mesh", outs["vtu"][0], "-o", path, "--json", rep, *extra)
+        with open(rep) as f:
+            reports[key] = json.load(f)
     # The volume, from the .vtu (exact, in order).
     m = meshio.read(outs["vtu"][0])
     ctype = "tetra" if dim == 3 else "triangle"
@@ -152,7 +164,8 @@ def check_case(name, image, dim, tmp, hord, dolfinx_ok):
     for p in want.values():
         counts[p] += 1
     check([t["facets"] for t in rep["tags"]] == [counts[p] for p in pairs], f"{name}: report facet counts")
-    check(all(r["tags"] == rep["tags"] for r in reports.values()), f"{name}: same tags in every format's report")
+    check(all(r["tags"] == rep["tags"] for r in reports.values()),
+          f"{name}: same tags in the reports of hord mesh (.vtu, .xdmf) and tag-mesh (.msh, .mesh)")
     tag_pair = {t["tag"]: tuple(t["materials"]) for t in rep["tags"]}
     tag_name = {t["tag"]: t["name"] for t in rep["tags"]}
 
@@ -260,11 +273,11 @@ def check_dolfinx(path, points, cells, labels, want, tag_pair, dim, name):
         ft = xf.read_meshtags(mesh, name="facet_tags")
     x = mesh.geometry.x
     check(mesh.topology.index_map(dim).size_local == len(cells), f"{name} dolfinx: {len(cells)} cells")
-    cell_keys = keys_of(x[:, :3], cmesh.entities_to_geometry(mesh, dim, ct.indices, False))
+    cell_keys = keys_of(x[:, :3], cmesh.entities_to_geometry(mesh._mesh, dim, ct.indices, False))
     want_cells = dict(zip(keys_of(points, cells), labels.tolist()))
     check(len(ct.indices) == len(cells) and all(want_cells.get(k) == v for k, v in zip(cell_keys, ct.values.tolist())),
           f"{name} dolfinx read_meshtags(cell_tags): every cell has its material label")
-    fkeys = keys_of(x[:, :3], cmesh.entities_to_geometry(mesh, dim - 1, ft.indices, False))
+    fkeys = keys_of(x[:, :3], cmesh.entities_to_geometry(mesh._mesh, dim - 1, ft.indices, False))
     compare(fkeys, ft.values.tolist(), want, tag_pair, f"{name} dolfinx read_meshtags(facet_tags)")
     per_tag = {t: int(np.sum(ft.values == t)) for t in tag_pair}
     want_per = {t: sum(1 for p in want.values() if p == tag_pair[t]) for t in tag_pair}
@@ -305,13 +318,13 @@ def main():
     try:
         img = os.path.join(a.tmp, "ft_sphere.nii.gz")
         run(a.hord, "phantom", "voronoi", "-o", img, "--size", "16")
-        check_case("voronoi", img, 3, a.tmp, a.hord, dolfinx_ok)
+        check_case("voronoi", img, 3, a.tmp, a.hord, a.testtool, dolfinx_ok)
         img = os.path.join(a.tmp, "ft_random.mha")
         write_random_mha(img, 11, 12, 3)
-        check_case("random", img, 3, a.tmp, a.hord, dolfinx_ok)
+        check_case("random", img, 3, a.tmp, a.hord, a.testtool, dolfinx_ok)
         img = os.path.join(a.tmp, "ft_brain.nii.gz")
-        run(a.hord, "phantom", "brain", "-o", img, "--size", "40")
-        check_case("brain", img, 2, a.tmp, a.hord, dolfinx_ok)
+        run(a.hord, "phantom", "brain", "-o", img, "--size", "64")
+        check_case("brain", img, 2, a.tmp, a.hord, a.testtool, dolfinx_ok)
     finally:
         gmsh.finalize()
     print(f"{len(checked)} passed, {len(failures)} failed")

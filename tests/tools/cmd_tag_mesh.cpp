@@ -17,6 +17,8 @@ namespace {
 struct Args {
   std::string input, output, json;
   int background = 0;
+  int msh_version = 41;
+  bool msh_binary = false;
 };
 
 template <int D>
@@ -24,6 +26,8 @@ void run(const Mesh<D>& m, const Args& a) {
   MeshWriteOptions o;
   o.write_facets = true;
   o.outside_label = a.background;
+  o.msh_version = a.msh_version;
+  o.msh_binary = a.msh_binary;
   auto w = write_mesh(m, a.output, o);
   if (!w) throw std::runtime_error("tag-mesh: " + w.error());
   const FacetTags<D> ft = facet_tags(m, a.background);
@@ -52,6 +56,8 @@ Register reg([](CLI::App& app) {
   c->add_option("-o,--output", args->output, "output (.xdmf .msh .mesh .vtu)")->required();
   c->add_option("--json", args->json, "write the tag list here");
   c->add_option("--background", args->background, "label of the outside");
+  c->add_option("--msh-version", args->msh_version, "41 or 22");
+  c->add_flag("--msh-binary", args->msh_binary, "binary .msh");
   c->callback([args] {
     auto r = read_mesh(args->input);
     if (!r) throw std::runtime_error("tag-mesh: " + r.error());
