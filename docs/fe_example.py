@@ -180,9 +180,13 @@ def main():
     ap.add_argument("--hord-args", default="--angle 15 --hausdorff 2")
     ap.add_argument("--tmp", required=True)
     ap.add_argument("--json")
+    ap.add_argument("--reuse", action="store_true",
+                    help="keep the meshes already in --tmp from an earlier run (time the solves again)")
     a = ap.parse_args()
     try:
         import dolfinx  # noqa: F401
+        import logging
+        logging.disable(logging.INFO)  # FFCx's JIT logs every compile at INFO
     except ImportError:
         print("SKIP: python3-dolfinx is not installed (apt-get install python3-dolfinx); the FE example needs it")
         sys.exit(SKIP)
@@ -197,27 +201,42 @@ def main():
 
     hord_xdmf = os.path.join(a.tmp, "fe_hord.xdmf")
     report = hord_xdmf + ".json"
-    _, t_hord = run([a.hord, "mesh", image, "-o", hord_xdmf, "-q", "--report", report, *shlex.split(a.hord_args)],
-                    "hord mesh")
+    reuse = a.reuse and os.path.exists(report)
+    if not reuse:
+        run([a.hord, "mesh", image, "-o", hord_xdmf, "-q", "--report", report, *shlex.split(a.hord_args)], "hord mesh")
+        with open(hord_xdmf + ".args", "w") as f:
+            f.write(a.hord_args)
+    with open(hord_xdmf + ".args") as f:
+        hord_args = f.read()
     with open(report) as f:
-        hord_tags = json.load(f)["facet_tags"]["tags"]
+        rep = json.load(f)
+    hord_tags = rep["facet_tags"]["tags"]
+    t_hord = rep["seconds_total"]
     b, i = choose_tags(hord_tags)
     print(f"Dirichlet: u = 0 on {b['name']} (tag {b['tag']}, {b['facets']} facets), "
           f"u = 1 on {i['name']} (tag {i['tag']}, {i['facets']} facets)", flush=True)
-    meshes = [("hord " + a.hord_args, hord_xdmf, hord_tags, t_hord)]
+    meshes = [("hord " + hord_args, hord_xdmf, hord_tags, t_hord)]
     if a.cgal and not (os.path.exists(a.cgal) and a.to_inr and os.path.exists(a.to_inr)):
         print(f"CGAL comparison skipped: {a.cgal} or --to-inr not built (bench/cgal_mesh3 needs libcgal-dev)")
     elif a.cgal:
         inr = os.path.join(a.tmp, "fe_image.inr")
-        run([a.to_inr, image, inr], "to_inr")
         cgal_mesh = os.path.join(a.tmp, "fe_cgal.mesh")
-        _, t_cgal = run([a.cgal, inr, cgal_mesh, "--facet-distance", "0.5", "--facet-size", "3", "--cell-size", "3"],
-                        "cgal_mesh3")
         cgal_xdmf = os.path.join(a.tmp, "fe_cgal.xdmf")
         tags_json = cgal_xdmf + ".json"
-        run([a.testtool, "tag-mesh", cgal_mesh, "-o", cgal_xdmf, "--json", tags_json], "hord_testtool tag-mesh")
+        if not (a.reuse and os.path.exists(tags_json)):
+            run([a.to_inr, image, inr], "to_inr")
+            out, _ = run([a.cgal, inr, cgal_mesh, "--facet-distance", "0.5", "--facet-size", "3", "--cell-size", "3"],
+                         "cgal_mesh3")
+            run([a.testtool, "tag-mesh", cgal_mesh, "-o", cgal_xdmf, "--json", tags_json], "hord_testtool tag-mesh")
+            with open(tags_json) as f:
+                tj = json.load(f)
+            tj["cgal_mesh3"] = json.loads(out.strip().splitlines()[-1])  # its one line of JSON (make_mesh_3 time)
+            with open(tags_json, "w") as f:
+                json.dump(tj, f, indent=1)
         with open(tags_json) as f:
-            cgal_tags = json.load(f)["tags"]
+            tj = json.load(f)
+        cgal_tags = tj["tags"]
+        t_cgal = tj["cgal_mesh3"].get("seconds", float("nan"))
         meshes.append(("CGAL Mesh_3 facet_distance 0.5, facet_size 3, cell_size 3", cgal_xdmf, cgal_tags, t_cgal))
 
     results, failures, checks = [], [], 0
@@ -231,7 +250,7 @@ def main():
               f"({'converged' if r['converged'] else 'NOT converged'}); read {r['read_s']:.2f} s, assemble "
               f"{r['assemble_s']:.2f} s, AMG setup {r['amg_setup_s']:.2f} s, solve {r['solve_s']:.2f} s; "
               f"conductance {r['conductance']:.6g}; u in [{r['u_min']:.4f}, {r['u_max']:.4f}]; meshing "
-              f"{r['meshing_s']:.1f} s", flush=True)
+              f"{r['meshing_s']:.1f} s (hord: whole hord mesh run; CGAL: make_mesh_3)", flush=True)
     if a.json:
         with open(a.json, "w") as f:
             json.dump({"image": image, "boundary": b, "interface": i, "results": results}, f, indent=1)

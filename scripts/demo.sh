@@ -11,4 +11,4 @@ build/bin/hord check out/nested.nii.gz out/nested.vtu --angle 15 --hausdorff 1 -
 # 2D: the paper's Fig. 2 brain slice at its setting (19.47°, H = 2).
 build/bin/hord phantom brain -o out/brain.nii.gz
 build/bin/hord mesh out/brain.nii.gz -o out/brain.vtu --angle 19.47 --hausdorff 2 --report out/brain.json
-echo "meshes: out/nested.vtu over out/nested.nii.gz, out/brain.vtu over out/brain.nii.gz (ParaView); reports: out/*.json"
+echo "meshes: out/nested.vtu over out/nested.nii.gz, out/brain.vtu over out/brain.nii.gz (ParaView), their tagged boundary facets in out/*_facets.vtu; reports: out/*.json"
