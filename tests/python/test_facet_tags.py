@@ -2,7 +2,7 @@
 """Facet tags of `hord mesh` output, checked with the real readers.
 
 For a 3D phantom, a 3D random image and a 2D phantom, `hord mesh` writes
-.vtu (+ _facets.vtu), .msh 4.1 ASCII, .msh 2.2 binary, .msh 4.1 binary,
+.vtu (+ _facets.vtu), .msh 4.1 and 2.2, ASCII and binary,
 .mesh and .xdmf (+ .h5), each with --report (the .vtu and .xdmf by hord mesh, the others from the
 .vtu by hord_testtool tag-mesh, which calls the same writers). The expected facets are computed
 here from the volume cells alone (numpy): every face of one cell (against the
@@ -118,6 +118,7 @@ def check_case(name, image, dim, tmp, hord, testtool, dolfinx_ok):
     outs = {
         "vtu": (f"{base}.vtu", []),
         "msh41": (f"{base}.msh", []),
+        "msh22": (f"{base}_22.msh", ["--msh-version", "22"]),
         "msh22b": (f"{base}_22b.msh", ["--msh-version", "22", "--msh-binary"]),
         "msh41b": (f"{base}_41b.msh", ["--msh-binary"]),
         "medit": (f"{base}.mesh", []),
@@ -135,7 +136,7 @@ def check_case(name, image, dim, tmp, hord, testtool, dolfinx_ok):
             "--report", rep, *extra)
         with open(rep) as f:
             reports[key] = json.load(f)["facet_tags"]
-    for key in ("msh41", "msh22b", "msh41b", "medit"):
+    for key in ("msh41", "msh22", "msh22b", "msh41b", "medit"):
         path, extra = outs[key]
         rep = f"{path}.json"
         run(testtool, "tag-mesh", outs["vtu"][0], "-o", path, "--json", rep, *extra)
@@ -170,7 +171,7 @@ def check_case(name, image, dim, tmp, hord, testtool, dolfinx_ok):
     tag_name = {t["tag"]: t["name"] for t in rep["tags"]}
 
     # meshio: .msh (physical = tag, names in field_data), .mesh (medit:ref).
-    for key in ("msh41", "msh22b", "msh41b"):
+    for key in ("msh41", "msh22", "msh22b", "msh41b"):
         mm = meshio.read(outs[key][0])
         fk, ft = [], []
         for i, b in enumerate(mm.cells):
@@ -192,7 +193,7 @@ def check_case(name, image, dim, tmp, hord, testtool, dolfinx_ok):
 
     # gmsh: physical groups of dimension D-1 with names, their elements, and
     # the boundaries of the volume entities.
-    for key in ("msh41", "msh22b"):
+    for key in ("msh41", "msh22", "msh22b", "msh41b"):
         gmsh.clear()
         gmsh.open(outs[key][0])
         ntags, ncoord, _ = gmsh.model.mesh.getNodes()
@@ -211,7 +212,7 @@ def check_case(name, image, dim, tmp, hord, testtool, dolfinx_ok):
                     ft += [t] * len(en)
         check(names_ok, f"{name} gmsh {key} physical names boundary_A / interface_A_B")
         compare(fk, ft, want, tag_pair, f"{name} gmsh {key}")
-        if key == "msh41":
+        if key.startswith("msh41"):
             ok = True
             for d, vol in gmsh.model.getEntities(dim):
                 ptags = gmsh.model.getPhysicalGroupsForEntity(d, vol)
@@ -219,7 +220,7 @@ def check_case(name, image, dim, tmp, hord, testtool, dolfinx_ok):
                 _, down = gmsh.model.getAdjacencies(d, vol)
                 want_down = sorted(t for t, p in tag_pair.items() if label in p)
                 ok &= sorted(abs(int(x)) for x in down) == want_down
-            check(ok, f"{name} gmsh 4.1: each volume entity is bounded by the facet entities of its pairs")
+            check(ok, f"{name} gmsh {key}: each volume entity is bounded by the facet entities of its pairs")
 
     # VTK and meshio: the _facets.vtu.
     fv = outs["vtu"][0][:-4] + "_facets.vtu"
