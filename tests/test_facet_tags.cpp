@@ -484,3 +484,31 @@ TEST(FacetTagsWrite, TwoFileFormatsLeaveNothingOnFailure) {
 
 }  // namespace
 }  // namespace hord
+
+namespace hord {
+namespace {
+
+// An empty mesh (and one with points but no cells) still gives valid files
+// in every tagged format: zero facets, no facet groups.
+TEST(FacetTagsWrite, EmptyMeshes) {
+  Mesh<3> empty;
+  Mesh<3> points_only;
+  points_only.points = {{0, 0, 0}, {1, 0, 0}};
+  MeshWriteOptions o;
+  o.write_facets = true;
+  for (const Mesh<3>* m : {&empty, &points_only})
+    for (const char* ext : {".msh", ".mesh", ".vtu", ".xdmf"}) {
+      const std::string path = test::tmp_path(std::string(m == &empty ? "empty" : "points") + ext);
+      auto r = write_mesh(*m, path, o);
+      EXPECT_TRUE(r.ok()) << path << ": " << r.error();
+      EXPECT_TRUE(std::filesystem::exists(path)) << path;
+      EXPECT_TRUE(facet_tags(*m, 0).facets.empty());
+    }
+  std::vector<hsize_t> dims;
+  const auto v = read_h5(test::tmp_path("empty.h5"), "/MeshTags/facet_tags/Values", &dims);
+  EXPECT_TRUE(v.empty());
+  EXPECT_EQ(dims, (std::vector<hsize_t>{0, 1}));
+}
+
+}  // namespace
+}  // namespace hord
