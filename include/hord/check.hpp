@@ -33,6 +33,10 @@ struct CheckOptions {
   bool native = false;
   bool fidelity = true, topology = true;  // allow skipping the costly parts
   std::function<void(const std::string& stage, double fraction)> progress;
+  // Required bound on the length of every edge (voxels, or world units with mm).
+  // NOT YET IMPLEMENTED: the check ignores it for now (the CLI and the Python
+  // module refuse to set it).
+  std::optional<double> max_edge;
 };
 
 struct MaterialVolume {

@@ -30,6 +30,10 @@ struct MeshOptions {
   bool keep_background = false;   // also output the background cells (labelled)
   bool verify = true;             // run hord check on the result and report it
   std::function<void(const std::string& stage, double fraction)> progress;
+  // Bound on the length of every output edge (voxels, or world units with mm).
+  // NOT YET IMPLEMENTED: the mesher ignores it for now (the CLI and the Python
+  // module refuse to set it).
+  std::optional<double> max_edge;
 };
 
 // D = 3: tetrahedra, surface triangles, octree; D = 2: triangles, boundary
