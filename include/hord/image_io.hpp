@@ -17,24 +17,48 @@
 // Every error is one line starting with the path: "path: what went wrong".
 #pragma once
 #include <cstdint>
+#include <optional>
 #include <string>
 #include <variant>
 
 #include "hord/error.hpp"
 #include "hord/image.hpp"
+#include "hord/nifti_frame.hpp"
 
 namespace hord {
 
 using AnyImage = std::variant<Image2, Image3>;
 
+// Which of a NIfTI file's transforms gives the frame (see nifti_frame.hpp):
+// ITK's choice (the default), or the qform or the sform, which must be set.
+enum class NiftiFrame { Itk, Qform, Sform };
+
 struct ImageReadOptions {
   // Refuse images with more voxels than this (protects against absurd headers).
   std::int64_t max_voxels = std::int64_t(1) << 31;
+  // Anything but Itk is an error for files that are not NIfTI.
+  NiftiFrame nifti_frame = NiftiFrame::Itk;
+};
+
+// What a read found out besides the image.
+struct ImageReadInfo {
+  std::optional<NiftiTransforms> nifti;  // NIfTI-1 files: both transforms of the header
+  // The header transform the frame comes from: "qform", "sform", or "" (not
+  // NIfTI, neither set, or ITK's frame matches neither).
+  std::string frame_source;
+  // One line, non-empty when a NIfTI file's qform and sform are both set and
+  // disagree and the caller left the choice to ITK: what was used and how far
+  // apart the two are. Callers print it (the library never does).
+  std::string warning;
 };
 
 // Reads a label image; its dimension (2 or 3) is the file's. Trailing axes of
 // size 1 beyond the third are dropped; a genuine 4th axis is an error.
-Result<AnyImage> read_label_image(const std::string& path, const ImageReadOptions& options = {});
+Result<AnyImage> read_label_image(const std::string& path, const ImageReadOptions& options = {},
+                                  ImageReadInfo* info = nullptr);
+
+// "qform" / "sform" -> NiftiFrame (the --nifti-frame values); anything else an error.
+Result<NiftiFrame> parse_nifti_frame(const std::string& name);
 
 // Same, but requires a 3D image (a 2D image is an error).
 Result<Image3> read_label_image_3d(const std::string& path, const ImageReadOptions& options = {});
