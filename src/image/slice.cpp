@@ -60,4 +60,28 @@ Result<Image2> slice_from_spec(const AnyImage& image, const std::string& spec) {
   return extract_slice(std::get<Image3>(image), p->first, p->second);
 }
 
+int single_slice_axis(const Image3& image) {
+  int axis = -1, thin = 0;
+  for (int a = 0; a < 3; ++a)
+    if (image.dims[a] == 1) ++thin, axis = a;
+  return thin == 1 ? axis : -1;
+}
+
+OneSlice as_one_slice(const Image3& image, const std::string& doing) {
+  OneSlice out;
+  const int axis = single_slice_axis(image);
+  if (axis < 0) return out;
+  const char name = "xyz"[axis];
+  auto sl = extract_slice(image, axis, 0);
+  if (!sl) {
+    out.note = fmt::format("the image is one voxel thick along {} but that axis is oblique to the world axes: {} the "
+                           "one-voxel slab in 3D", name, doing);
+    return out;
+  }
+  out.image = std::move(*sl);
+  out.note = fmt::format("the image is one voxel thick along {}: {} it in 2D as that slice (--3d: the one-voxel "
+                         "slab in 3D)", name, doing);
+  return out;
+}
+
 }  // namespace hord
