@@ -8,13 +8,15 @@
 #include "hord/image_io.hpp"
 #include "hord/mesh_io.hpp"
 #include "hord/progress.hpp"
+#include "hord/select_labels.hpp"
 #include "hord/slice.hpp"
 #include "io_helpers.hpp"
 
 namespace hord::cli {
 namespace {
 struct Args {
-  std::string image, mesh, json, plot, label_array, slice;
+  std::string image, mesh, json, plot, label_array, slice, labels, nifti_frame;
+  bool three_d = false;
   std::optional<double> angle, hausdorff, h_im, h_mi;
   double tolerance = 0.01;
   bool mm = false, native = false, quiet = false, no_topology = false, no_fidelity = false;
@@ -22,7 +24,20 @@ struct Args {
 };
 
 template <int D>
-int run(const LabelImage<D>& image, const Mesh<D>& mesh, const Args& a) {
+int run(const LabelImage<D>& full_image, const Mesh<D>& full_mesh, const Args& a) {
+  // --labels: the other labels are outside, in the image and in the mesh.
+  std::optional<LabelImage<D>> selected_image;
+  std::optional<Mesh<D>> selected_mesh;
+  if (!a.labels.empty()) {
+    auto keep = parse_label_list(a.labels);
+    if (!keep) return fail(keep.error());
+    auto sel = select_labels(full_image, *keep, static_cast<Label>(a.background));
+    if (!sel) return fail(a.image + ": " + sel.error());
+    selected_image = std::move(*sel);
+    selected_mesh = select_cells(full_mesh, *keep);
+  }
+  const LabelImage<D>& image = selected_image ? *selected_image : full_image;
+  const Mesh<D>& mesh = selected_mesh ? *selected_mesh : full_mesh;
   CheckOptions o;
   o.angle = a.angle;
   o.h_im = a.hausdorff ? a.hausdorff : a.h_im;
@@ -64,6 +79,10 @@ Register reg([](CLI::App& app, Context& ctx) {
   c->add_flag("--native", a->native, "measure against the native (anisotropic) voxels instead of the isotropic grid");
   c->add_option("--background", a->background, "background label");
   c->add_option("--slice", a->slice, "check a 2D mesh against one slice of a 3D image: x=K, y=K or z=K");
+  c->add_flag("--3d", a->three_d, "check against a one-voxel-thick 3D image as a 3D slab (default: as its slice, when the mesh is 2D)");
+  c->add_option("--labels", a->labels, "check only these labels, e.g. 3,7,12 or 1-40 (the others count as background, in the image and the mesh)");
+  c->add_option("--nifti-frame", a->nifti_frame, "NIfTI: take the frame from the qform or the sform (default: ITK's choice)")
+      ->check(CLI::IsMember({"qform", "sform"}));
   c->add_option("--label-array", a->label_array, "cell array holding the material labels");
   c->add_option("--json", a->json, "write the full report as JSON");
   c->add_option("--plot", a->plot, "write the angle histogram as SVG");
@@ -72,11 +91,22 @@ Register reg([](CLI::App& app, Context& ctx) {
   c->add_flag("-q,--quiet", a->quiet, "no progress output");
   c->footer("Exit status: 0 if every requested bound and invariant holds (or none was requested), 1 if one fails, 2 on bad input.");
   c->callback([a, &ctx] {
-    auto im = read_label_image(a->image);
+    ImageReadOptions iro;
+    if (!a->nifti_frame.empty()) {
+      auto nf = parse_nifti_frame(a->nifti_frame);
+      if (!nf) {
+        ctx.result = fail(nf.error());
+        return;
+      }
+      iro.nifti_frame = *nf;
+    }
+    ImageReadInfo info;
+    auto im = read_label_image(a->image, iro, &info);
     if (!im) {
       ctx.result = fail(im.error());
       return;
     }
+    warn_nifti_frame(info);
     if (!a->slice.empty()) {
       auto sl = slice_from_spec(im.value(), a->slice);
       if (!sl) {
@@ -91,6 +121,16 @@ Register reg([](CLI::App& app, Context& ctx) {
     if (!me) {
       ctx.result = fail(me.error());
       return;
+    }
+    // A one-voxel-thick image is checked as its slice when the mesh is 2D, as
+    // `hord mesh` meshes it (unless --3d).
+    if (a->slice.empty() && !a->three_d && std::holds_alternative<Image3>(im.value()) &&
+        std::holds_alternative<Mesh<2>>(me.value())) {
+      auto one = as_one_slice(std::get<Image3>(im.value()), "checking");
+      if (one.image) {
+        std::cerr << "hord: " << a->image << ": " << one.note << "\n";
+        im = Result<AnyImage>(AnyImage(std::move(*one.image)));
+      }
     }
     ctx.result = std::visit(
         [&](const auto& image, const auto& mesh) -> int {

@@ -13,13 +13,41 @@
 namespace hord::cli {
 namespace {
 struct Args {
-  std::string input, json;
+  std::string input, json, nifti_frame;
   int background = 0;
   bool no_topology = false;
 };
 
+// A NIfTI file's qform and sform: both printed when both are set and they
+// disagree, otherwise which one the frame comes from.
+void nifti_transforms(const ImageReadInfo& info, nlohmann::json& j) {
+  if (!info.nifti) return;
+  const auto& t = *info.nifti;
+  const auto one = [](const char* name, int code, const NiftiAffine& m) {
+    return code > 0 ? fmt::format("{} (code {}, {}): {}", name, code, nifti_xform_name(code), nifti_affine_text(m))
+                    : fmt::format("{}: not set", name);
+  };
+  j["nifti"] = {{"qform_code", t.qform_code}, {"sform_code", t.sform_code}, {"frame_source", info.frame_source}};
+  if (t.qform_code > 0) j["nifti"]["qform"] = t.qform;
+  if (t.sform_code > 0) j["nifti"]["sform"] = t.sform;
+  if (t.both_set()) j["nifti"]["corner_distance_mm"] = t.corner_distance_mm();
+  const std::string source = info.frame_source.empty() ? "neither exactly" : "the " + info.frame_source;
+  if (t.disagree()) {
+    std::cout << "NIfTI " << one("qform", t.qform_code, t.qform) << "\n"
+              << "NIfTI " << one("sform", t.sform_code, t.sform) << "\n"
+              << fmt::format("NIfTI qform and sform DISAGREE: the corner voxels lie up to {:.1f} mm apart; the frame above "
+                             "is {} (FSL and nibabel use the sform; --nifti-frame qform|sform chooses)\n",
+                             t.corner_distance_mm(), source);
+  } else if (t.qform_code > 0 || t.sform_code > 0) {
+    std::cout << fmt::format("NIfTI frame: {} (qform code {}, sform code {}{})\n", source, t.qform_code, t.sform_code,
+                             t.both_set() ? ", the two agree" : "");
+  } else {
+    std::cout << "NIfTI frame: neither qform nor sform is set (identity direction, origin 0)\n";
+  }
+}
+
 template <int D>
-int info(const LabelImage<D>& im, const Args& a) {
+int info(const LabelImage<D>& im, const Args& a, const ImageReadInfo& read_info) {
   nlohmann::json j;
   const auto& f = im.frame;
   std::vector<std::int64_t> dims(im.dims.begin(), im.dims.end());
@@ -41,6 +69,7 @@ int info(const LabelImage<D>& im, const Args& a) {
   j["origin"] = org;
   j["direction"] = dir;
   j["iso_dims"] = idims;
+  nifti_transforms(read_info, j);
   const auto counts = count_labels(im);
   std::cout << fmt::format("labels: {} (background {})\n", counts.size(), a.background);
   nlohmann::json labels = nlohmann::json::array();
@@ -82,13 +111,25 @@ Register reg([](CLI::App& app, Context& ctx) {
   c->add_option("--json", a->json, "also write the description as JSON");
   c->add_option("--background", a->background, "background label");
   c->add_flag("--no-topology", a->no_topology, "skip the topological invariants");
+  c->add_option("--nifti-frame", a->nifti_frame, "NIfTI: take the frame from the qform or the sform (default: ITK's choice)")
+      ->check(CLI::IsMember({"qform", "sform"}));
   c->callback([a, &ctx] {
-    auto im = read_label_image(a->input);
+    ImageReadOptions ro;
+    if (!a->nifti_frame.empty()) {
+      auto nf = parse_nifti_frame(a->nifti_frame);
+      if (!nf) {
+        ctx.result = fail(nf.error());
+        return;
+      }
+      ro.nifti_frame = *nf;
+    }
+    ImageReadInfo read_info;
+    auto im = read_label_image(a->input, ro, &read_info);
     if (!im) {
       ctx.result = fail(im.error());
       return;
     }
-    ctx.result = std::visit([&](const auto& image) { return info(image, *a); }, im.value());
+    ctx.result = std::visit([&](const auto& image) { return info(image, *a, read_info); }, im.value());
   });
 });
 }  // namespace

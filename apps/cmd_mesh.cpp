@@ -11,13 +11,15 @@
 #include "hord/mesh_io.hpp"
 #include "hord/mesher.hpp"
 #include "hord/progress.hpp"
+#include "hord/select_labels.hpp"
 #include "hord/slice.hpp"
 #include "io_helpers.hpp"
 
 namespace hord::cli {
 namespace {
 struct MeshArgs {
-  std::string input, output, report, slice;
+  std::string input, output, report, slice, labels, nifti_frame;
+  bool three_d = false;
   double angle = 15.0;
   std::optional<double> hausdorff, h_im, h_mi;
   bool mm = false, no_decimate = false, quiet = false, keep_background = false, no_verify = false, msh_binary = false;
@@ -26,8 +28,22 @@ struct MeshArgs {
   int msh_version = 41;
 };
 
+// What was done to the input before meshing, for the report.
+struct Prepared {
+  std::vector<LabelSpan> keep;  // --labels (empty: all)
+  std::string frame_source;     // NIfTI: which header transform the frame is
+};
+
 template <int D>
-int mesh_and_write(const LabelImage<D>& im, const MeshArgs& a, std::chrono::steady_clock::time_point t0);
+int mesh_and_write(const LabelImage<D>& im, const MeshArgs& a, const Prepared& prep, std::chrono::steady_clock::time_point t0);
+
+template <int D>
+int select_and_mesh(const LabelImage<D>& im, const MeshArgs& a, const Prepared& prep, std::chrono::steady_clock::time_point t0) {
+  if (prep.keep.empty()) return mesh_and_write<D>(im, a, prep, t0);
+  auto sel = select_labels(im, prep.keep, static_cast<Label>(a.background));
+  if (!sel) return fail(a.input + ": " + sel.error());
+  return mesh_and_write<D>(*sel, a, prep, t0);
+}
 
 int run(const MeshArgs& a) {
   const auto t0 = std::chrono::steady_clock::now();
@@ -36,19 +52,40 @@ int run(const MeshArgs& a) {
     threads = std::make_unique<tbb::global_control>(tbb::global_control::max_allowed_parallelism, static_cast<std::size_t>(a.threads));
   auto fmt_ok = mesh_format_from_path(a.output);
   if (!fmt_ok) return fail(fmt_ok.error());
-  auto any = read_label_image(a.input);
+  Prepared prep;
+  if (!a.labels.empty()) {
+    auto keep = parse_label_list(a.labels);
+    if (!keep) return fail(keep.error());
+    prep.keep = std::move(*keep);
+  }
+  ImageReadOptions ro;
+  if (!a.nifti_frame.empty()) {
+    auto nf = parse_nifti_frame(a.nifti_frame);
+    if (!nf) return fail(nf.error());
+    ro.nifti_frame = *nf;
+  }
+  ImageReadInfo info;
+  auto any = read_label_image(a.input, ro, &info);
   if (!any) return fail(any.error());
+  warn_nifti_frame(info);
+  prep.frame_source = info.frame_source;
   if (!a.slice.empty()) {
     auto sl = slice_from_spec(any.value(), a.slice);
     if (!sl) return fail(a.input + ": " + sl.error());
-    return mesh_and_write<2>(*sl, a, t0);
+    return select_and_mesh<2>(*sl, a, prep, t0);
   }
-  if (std::holds_alternative<Image2>(any.value())) return mesh_and_write<2>(std::get<Image2>(any.value()), a, t0);
-  return mesh_and_write<3>(std::get<Image3>(any.value()), a, t0);
+  if (std::holds_alternative<Image2>(any.value())) return select_and_mesh<2>(std::get<Image2>(any.value()), a, prep, t0);
+  const auto& im3 = std::get<Image3>(any.value());
+  if (!a.three_d) {
+    auto one = as_one_slice(im3, "meshing");
+    if (!one.note.empty()) std::cerr << "hord: " << a.input << ": " << one.note << "\n";
+    if (one.image) return select_and_mesh<2>(*one.image, a, prep, t0);
+  }
+  return select_and_mesh<3>(im3, a, prep, t0);
 }
 
 template <int D>
-int mesh_and_write(const LabelImage<D>& im, const MeshArgs& a, std::chrono::steady_clock::time_point t0) {
+int mesh_and_write(const LabelImage<D>& im, const MeshArgs& a, const Prepared& prep, std::chrono::steady_clock::time_point t0) {
   const char* cells = D == 3 ? "tetrahedra" : "triangles";
   MeshOptions o;
   o.angle = a.angle;
@@ -119,6 +156,8 @@ int mesh_and_write(const LabelImage<D>& im, const MeshArgs& a, std::chrono::stea
     j["seconds_total"] = total;
     j["input"] = a.input;
     j["output"]["file"] = a.output;
+    if (!prep.keep.empty()) j["options"]["labels"] = label_list_text(prep.keep);
+    if (!prep.frame_source.empty()) j["nifti_frame"] = prep.frame_source;  // which header transform the frame is
     auto wr = write_json(a.report, j);
     if (!wr) return fail(wr.error());
   }
@@ -136,6 +175,10 @@ Register reg([](CLI::App& app, Context& ctx) {
   c->add_option("-o,--output", args->output, "output mesh (.vtu .msh .mesh .inp .stl .obj .ply)")->required();
   c->add_option("--angle", args->angle, "minimum dihedral (3D) or planar (2D) angle bound, degrees (default 15; at most 35.26 in 3D, 45 in 2D)");
   c->add_option("--slice", args->slice, "mesh one slice of a 3D image in 2D: x=K, y=K or z=K");
+  c->add_flag("--3d", args->three_d, "mesh a one-voxel-thick 3D image as a 3D slab (default: in 2D, as its slice)");
+  c->add_option("--labels", args->labels, "mesh only these labels, e.g. 3,7,12 or 1-40 (the others count as background)");
+  c->add_option("--nifti-frame", args->nifti_frame, "NIfTI: take the frame from the qform or the sform (default: ITK's choice)")
+      ->check(CLI::IsMember({"qform", "sform"}));
   auto* h = c->add_option("--hausdorff", args->hausdorff, "two-sided Hausdorff bound, both directions (default 1 voxel)");
   c->add_option("--h-im", args->h_im, "bound on h(image, mesh)")->excludes(h);
   c->add_option("--h-mi", args->h_mi, "bound on h(mesh, image)")->excludes(h);
