@@ -13,6 +13,20 @@ set(CMAKE_CXX_FLAGS_RELEASE "-O2")
 option(HORD_BUILD_TESTS "Build the test suite" ON)
 option(HORD_BUILD_BENCH "Build benchmarks" ON)
 option(HORD_SANITIZE "Build with AddressSanitizer and UBSan" OFF)
+# The Python module (python/) is built when pybind11 (Debian pybind11-dev) is
+# found, for Debian's /usr/bin/python3 unless Python_EXECUTABLE says otherwise.
+if(NOT DEFINED Python_EXECUTABLE AND EXISTS /usr/bin/python3)
+  set(Python_EXECUTABLE /usr/bin/python3)
+endif()
+find_package(Python QUIET COMPONENTS Interpreter Development.Module)
+if(Python_FOUND)
+  find_package(pybind11 CONFIG QUIET)
+endif()
+set(HORD_PYTHON_DEFAULT ${pybind11_FOUND})
+if(HORD_SANITIZE)
+  set(HORD_PYTHON_DEFAULT OFF)  # an ASan module does not load into a plain python3
+endif()
+option(HORD_BUILD_PYTHON "Build the Python module hord (pybind11)" ${HORD_PYTHON_DEFAULT})
 
 if(HORD_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
@@ -48,6 +62,8 @@ target_include_directories(hord PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_
 target_compile_options(hord PRIVATE ${HORD_WARNINGS})
 target_link_libraries(hord PUBLIC TBB::tbb fmt::fmt nlohmann_json::nlohmann_json
                            PRIVATE ${ITK_LIBRARIES} ZLIB::ZLIB)
+# Position-independent so that the Python module (a shared object) can link it.
+set_target_properties(hord PROPERTIES POSITION_INDEPENDENT_CODE ON)
 
 file(GLOB HORD_APP_SOURCES CONFIGURE_DEPENDS apps/*.cpp)
 add_executable(hord_cli ${HORD_APP_SOURCES})
@@ -62,4 +78,7 @@ if(HORD_BUILD_TESTS)
 endif()
 if(HORD_BUILD_BENCH)
   add_subdirectory(bench)
+endif()
+if(HORD_BUILD_PYTHON)
+  add_subdirectory(python)
 endif()

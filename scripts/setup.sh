@@ -1,14 +1,18 @@
 #!/usr/bin/env bash
 # Installs the Debian 12 packages hord needs (only those missing), then
-# configures and builds it in ./build (Release).
+# configures and builds it in ./build (Release), including the Python module,
+# and makes `import hord` work for /usr/bin/python3 (a .pth file in the user's
+# site-packages pointing at build/python).
 #   scripts/setup.sh           build dependencies only
 #   scripts/setup.sh --tests   also what the tests need (real readers, real data)
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
 build_pkgs=(g++ cmake ninja-build pkg-config zlib1g-dev libinsighttoolkit5-dev libtbb-dev libcli11-dev
-            nlohmann-json3-dev libfmt-dev libgtest-dev libgmock-dev libbenchmark-dev)
-test_pkgs=(python3 python3-numpy python3-meshio python3-gmsh python3-vtk9 mricron-data libcgal-demo libcgal-dev)
+            nlohmann-json3-dev libfmt-dev libgtest-dev libgmock-dev libbenchmark-dev
+            python3 python3-dev python3-numpy python3-meshio pybind11-dev)
+# xvfb: bench/render_3d.py renders with VTK without a display.
+test_pkgs=(python3-gmsh python3-vtk9 python3-pytest mricron-data libcgal-demo libcgal-dev xvfb)
 
 pkgs=("${build_pkgs[@]}")
 [[ "${1:-}" == "--tests" ]] && pkgs+=("${test_pkgs[@]}")
@@ -27,3 +31,14 @@ fi
 
 cmake -S . -B build -G Ninja -DCMAKE_BUILD_TYPE=Release >/dev/null
 cmake --build build -j"$(nproc)"
+
+# `import hord` for Debian's python3 (its pip is externally managed, PEP 668):
+# the user site-packages gets a .pth naming build/python.
+if [[ -f build/python/hord/__init__.py ]]; then
+  site=$(/usr/bin/python3 -m site --user-site)
+  if mkdir -p "$site" 2>/dev/null && echo "$(pwd)/build/python" >"$site/hord.pth"; then
+    echo "setup: import hord works for /usr/bin/python3 ($site/hord.pth -> $(pwd)/build/python)"
+  else
+    echo "setup: could not write $site/hord.pth; use PYTHONPATH=$(pwd)/build/python" >&2
+  fi
+fi
