@@ -33,6 +33,10 @@ struct MeshOptions {
   // parallel: the mesh depends on it, never on the number of threads.
   std::int32_t decimate_block = 32;
   std::function<void(const std::string& stage, double fraction)> progress;
+  // Bound on the length of every output edge (voxels, or world units with mm).
+  // NOT YET IMPLEMENTED: the mesher ignores it for now (the CLI and the Python
+  // module refuse to set it).
+  std::optional<double> max_edge;
 };
 
 // D = 3: tetrahedra, surface triangles, octree; D = 2: triangles, boundary
