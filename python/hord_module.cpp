@@ -322,7 +322,7 @@ py::dict mesh(const py::array& labels, const std::vector<double>& spacing, const
 
 struct CheckArgs {
   std::optional<double> angle, h_im, h_mi, max_edge;
-  bool mm = false, native = false;
+  bool mm = false, native = true;
   double tolerance = 0.01;
   int background = 0;
   std::optional<std::string> labels_kept;

@@ -250,7 +250,7 @@ def mesh(labels, spacing=None, origin=None, direction=None, angle=15, hausdorff=
 
 
 def check(labels, mesh, spacing=None, origin=None, direction=None, *, angle=None, hausdorff=None, h_im=None, h_mi=None,
-          mm=False, native=False, tolerance=0.01, background=0, labels_kept=None, force_3d=False, fidelity=True,
+          mm=False, resampled=False, tolerance=0.01, background=0, labels_kept=None, force_3d=False, fidelity=True,
           topology=True, max_edge=None, progress=None):
     """Measures a mesh against its label image, as ``hord check``; returns the
     report as a dict (the JSON of ``hord check --json``; "passed" says whether
@@ -262,6 +262,8 @@ def check(labels, mesh, spacing=None, origin=None, direction=None, *, angle=None
                   from (unit spacing, origin 0, identity for other meshes)
     angle, hausdorff, h_im, h_mi
                   required bounds (none: only measure)
+    resampled     measure against the isotropic resampling the octree is built
+                  on (--resampled) instead of the native voxels (the default)
     labels_kept   check only these labels (--labels): the others count as
                   background in the image and in the mesh
     force_3d      do not see a one-voxel-thick 3D array as its slice (--3d); by
@@ -287,7 +289,7 @@ def check(labels, mesh, spacing=None, origin=None, direction=None, *, angle=None
     args.h_mi = h if h_mi is None else _number("h_mi", h_mi)
     args.max_edge = _max_edge(max_edge)
     args.mm = bool(mm)
-    args.native = bool(native)
+    args.native = not bool(resampled)
     args.tolerance = _number("tolerance", tolerance)
     args.background = int(background)
     args.labels_kept = _label_list(labels_kept)
