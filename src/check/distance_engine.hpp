@@ -455,7 +455,7 @@ DirectedDistance directed(const std::vector<Piece>& sources, const Targets& targ
           h = std::max(h, u);
           continue;
         }
-        p.split([&](const Piece& q) { stack.emplace_back(q, depth + 1); });
+        p.split([&, next = depth + 1](const Piece& q) { stack.emplace_back(q, next); });
       }
     }
   });
@@ -497,7 +497,7 @@ bool certify_piece(const Piece& piece, const Targets& targets, double bound, dou
     }
     if (u <= bound) continue;
     if (rad <= 0.5 * tol || depth >= kMaxDepth) return false;
-    p.split([&](const Piece& q) { stack.emplace_back(q, depth + 1); });
+    p.split([&, next = depth + 1](const Piece& q) { stack.emplace_back(q, next); });
   }
   return true;
 }
