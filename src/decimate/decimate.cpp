@@ -712,7 +712,10 @@ struct Decimator {
     }
     entries_of.init(s.pts.size());
     frozen.assign(s.pts.size(), 0);
-    for (const auto& [l, ids] : image_faces) {
+    for (const auto& material_faces : image_faces) {
+      // Named, not structured, bindings: they are captured below (clang < 16).
+      const std::int32_t l = material_faces.first;
+      const auto& ids = material_faces.second;
       auto& tl = tris[l];
       // BVH over this material's triangles to find candidates near each face.
       std::vector<geom::P<3>> lo(tl.size()), hi(tl.size());

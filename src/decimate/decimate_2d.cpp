@@ -274,7 +274,10 @@ struct Decimator2 {
     }
     entries_of.init(pts.size());
     frozen.assign(pts.size(), 0);
-    for (const auto& [l, ids] : image_faces) {
+    for (const auto& material_faces : image_faces) {
+      // Named, not structured, bindings: they are captured below (clang < 16).
+      const std::int32_t l = material_faces.first;
+      const auto& ids = material_faces.second;
       const auto& sl = segs[l];
       std::vector<geom::P<2>> lo(sl.size()), hi(sl.size());
       for (std::size_t k = 0; k < sl.size(); ++k) {
