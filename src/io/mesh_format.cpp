@@ -194,6 +194,19 @@ AnyMesh finish(io::RawMesh&& raw, const MeshReadOptions& options, MeshReadInfo* 
 }
 
 }  // namespace
+
+AnyMesh read_mesh_bytes(std::string_view data, MeshFormat format, const MeshReadOptions& options, MeshReadInfo* info) {
+  if (data.empty()) throw Failure("empty file");
+  RawMesh raw;
+  switch (format) {
+    case MeshFormat::Vtu: raw = read_vtu(data, options); break;
+    case MeshFormat::Msh: raw = read_msh(data, options); break;
+    case MeshFormat::Medit: raw = read_medit(data, options); break;
+    default: throw Failure(fmt::format("reading {} files is not supported", format_name(format)));
+  }
+  return finish(std::move(raw), options, info);
+}
+
 }  // namespace io
 
 Result<MeshFormat> mesh_format_from_path(const std::string& path) {
@@ -294,14 +307,7 @@ Result<AnyMesh> read_mesh(const std::string& path, const MeshReadOptions& option
                  " files is not supported (readable: .vtu .msh .mesh)"};
   return catch_failure(path, [&]() -> AnyMesh {
     const io::MappedFile file(path);
-    if (file.size() == 0) throw Failure("empty file");
-    io::RawMesh raw;
-    switch (*format) {
-      case MeshFormat::Vtu: raw = io::read_vtu(file.view(), options); break;
-      case MeshFormat::Msh: raw = io::read_msh(file.view(), options); break;
-      default: raw = io::read_medit(file.view(), options); break;
-    }
-    return io::finish(std::move(raw), options, info);
+    return io::read_mesh_bytes(file.view(), *format, options, info);
   });
 }
 

@@ -30,6 +30,11 @@ struct RawMesh {
 RawMesh read_vtu(std::string_view file, const MeshReadOptions& options);
 RawMesh read_msh(std::string_view file, const MeshReadOptions& options);
 RawMesh read_medit(std::string_view file, const MeshReadOptions& options);
+// read_mesh on a file already in memory (.vtu, .msh or .mesh content): the
+// reader, then the common checks. Throws Failure (without the path). Also the
+// entry point of the fuzz harnesses (tests/fuzz/).
+AnyMesh read_mesh_bytes(std::string_view data, MeshFormat format, const MeshReadOptions& options,
+                        MeshReadInfo* info);
 
 // Writers, called by write_atomically with the temporary path.
 template <int D>
