@@ -4,6 +4,7 @@
 #include <cmath>
 #include <cstdint>
 #include <limits>
+#include <optional>
 #include <string>
 #include <type_traits>
 #include <vector>
@@ -85,15 +86,27 @@ void write_inr(const Image3& image, const std::string& file, bool gzip);
 // NIfTI-1: zero sizes, absurd sizes, data shorter than the header promises.
 void nifti_precheck(const std::string& path, bool gzip, std::int64_t max_voxels);
 // MetaImage: zero or absurd sizes, data (local or in the .raw file) shorter
-// than the header implies.
-void metaimage_precheck(const std::string& path, std::int64_t max_voxels);
+// than the header implies. Returns the capacity (see below) of the data file
+// when the header names one (nullopt: the data is in this file). Data split
+// over several files (LIST, patterns) is refused.
+std::optional<std::uintmax_t> metaimage_precheck(const std::string& path, std::int64_t max_voxels);
 // TIFF: page directories or strips beyond the end of the file.
 void tiff_precheck(const std::string& path);
 // PNG: anything before the image data that would make libpng abort(), and
 // sizes the file cannot hold.
 void png_precheck(const std::string& path);
 // NRRD: sizes (zero, absurd) and data far shorter than the header implies.
-void nrrd_precheck(const std::string& path, std::int64_t max_voxels);
+// Returns the capacity of a detached data file ("data file:"), as above.
+std::optional<std::uintmax_t> nrrd_precheck(const std::string& path, std::int64_t max_voxels);
+
+// Capacity: an upper bound on the voxel bytes a file of `file_bytes` bytes can
+// deliver, even compressed (deflate expands at most ~1032:1). ITK's voxel
+// buffer is allocated only when the image fits the capacity of the files its
+// data comes from, so an absurd header fails before anything is allocated.
+std::uintmax_t data_capacity(std::uintmax_t file_bytes, bool compressed = true);
+// Size of a data file named by a header (relative to the header's folder):
+// must exist and be a regular file (not a device or a pipe). Throws Failure.
+std::uintmax_t named_data_file_size(const std::string& header_path, const std::string& name);
 
 // --- ITK (src/io/itk_read_image.cpp, src/io/itk_write_image.cpp) -----------
 // Registers the ITK ImageIO factories of the supported formats (once).

@@ -55,7 +55,11 @@ class GzIn {
   explicit GzIn(const std::string& path) {
     f_ = gzopen(path.c_str(), "rb");
     if (!f_) throw Failure(std::string("cannot open: ") + (errno ? std::strerror(errno) : "out of memory"));
-    gzbuffer(f_, 1 << 17);
+    // A large buffer for big images; small files get one their size (allocating
+    // 128 kB per tiny file is most of the cost of reading it).
+    std::error_code ec;
+    const auto size = std::filesystem::file_size(path, ec);
+    gzbuffer(f_, static_cast<unsigned>(ec ? 1 << 17 : std::clamp<std::uintmax_t>(size, 1 << 12, 1 << 17)));
   }
   ~GzIn() {
     if (f_) gzclose(f_);
@@ -223,14 +227,21 @@ Image3 read_inr_impl(const std::string& path, const ImageReadOptions& options) {
   if (nvox > std::numeric_limits<std::size_t>::max() / vsize) throw Failure("image is too large for memory");
   const std::size_t bytes = nvox * vsize;
 
-  // A plain file can be checked against its size before allocating anything.
-  if (gzdirect(in.get())) {
-    const z_off_t pos = gztell(in.get());
+  // A plain file can be checked against its size before allocating anything,
+  // a gzip file against what its size can hold decompressed.
+  {
     std::error_code ec;
     const auto fsize = std::filesystem::file_size(path, ec);
-    if (!ec && pos >= 0 && fsize < static_cast<std::uintmax_t>(pos) + bytes)
-      throw Failure(fmt::format("file is truncated: {} voxels need {} bytes of data but only {} follow the header",
-                                dims_string(dims), bytes, fsize - static_cast<std::uintmax_t>(pos)));
+    if (gzdirect(in.get())) {
+      const z_off_t pos = gztell(in.get());
+      if (!ec && pos >= 0 && fsize < static_cast<std::uintmax_t>(pos) + bytes)
+        throw Failure(fmt::format("file is truncated: {} voxels need {} bytes of data but only {} follow the header",
+                                  dims_string(dims), bytes, fsize - static_cast<std::uintmax_t>(pos)));
+    } else if (!ec && bytes > data_capacity(fsize)) {
+      throw Failure(fmt::format("file is truncated: {} voxels need {} bytes of data, more than its {} compressed "
+                                "bytes can hold",
+                                dims_string(dims), bytes, fsize));
+    }
   }
 
   const bool swap = h.big_endian.value_or(false) != (std::endian::native == std::endian::big);

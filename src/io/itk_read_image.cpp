@@ -19,6 +19,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <filesystem>
 #include <limits>
 #include <memory>
 #include <mutex>
@@ -148,8 +149,19 @@ AnyImage read_with_itk(const std::string& path, const ImageReadOptions& options)
   itk_register_factories();
   const std::string ext = image_extension(path);
   if (ext == ".nii" || ext == ".nii.gz") nifti_precheck(path, ext == ".nii.gz", options.max_voxels);
-  if (ext == ".mha" || ext == ".mhd") metaimage_precheck(path, options.max_voxels);
-  if (ext == ".nrrd" || ext == ".nhdr") nrrd_precheck(path, options.max_voxels);
+  // Where the voxel data comes from, and how much it can hold at most.
+  std::optional<std::uintmax_t> detached;
+  if (ext == ".mha" || ext == ".mhd") detached = metaimage_precheck(path, options.max_voxels);
+  // By content: ITK's NRRD reader takes any file that starts like one.
+  if (auto d = nrrd_precheck(path, options.max_voxels)) detached = d;
+  if (ext == ".hdr") {  // Analyze / NIfTI pair: the voxels are in the .img
+    const std::string stem = path.substr(0, path.size() - 4);
+    std::error_code ec;
+    const bool gz = !std::filesystem::exists(stem + ".img", ec) && std::filesystem::exists(stem + ".img.gz", ec);
+    const std::string img = stem + (gz ? ".img.gz" : ".img");
+    detached = std::filesystem::is_regular_file(img, ec) ? data_capacity(std::filesystem::file_size(img, ec), gz)
+                                                         : data_capacity(0, false);
+  }
   // By content, whatever the name: ITK's TIFF and PNG readers go by it too.
   tiff_precheck(path);
   png_precheck(path);
@@ -222,6 +234,15 @@ AnyImage read_with_itk(const std::string& path, const ImageReadOptions& options)
   if (nvox > std::numeric_limits<std::size_t>::max() / ncomp / csize)
     throw Failure(fmt::format("image of {} voxels is too large for memory", dims_string(dims)));
   const std::size_t bytes = nvox * ncomp * csize;
+  {
+    std::error_code ec;
+    const auto fsize = std::filesystem::file_size(path, ec);
+    const std::uintmax_t capacity = detached ? *detached : data_capacity(ec ? 0 : fsize);
+    if (bytes > capacity)
+      throw Failure(fmt::format("file is truncated or corrupt: {} voxels need {} bytes of data, more than the {} can "
+                                "hold even compressed",
+                                dims_string(dims), bytes, detached ? "data file" : fmt::format("{}-byte file", fsize)));
+  }
 
   // The frame is checked before the (possibly long) read.
   AnyImage out = kept.size() == 2 ? AnyImage(make_image<2>(*io, kept)) : AnyImage(make_image<3>(*io, kept));

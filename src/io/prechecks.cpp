@@ -25,6 +25,7 @@
 #include <bit>
 #include <cctype>
 #include <cerrno>
+#include <cmath>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
@@ -66,7 +67,11 @@ void nifti_precheck(const std::string& path, bool gzip, std::int64_t max_voxels)
   GzFile in;
   in.f = gzopen(path.c_str(), "rb");
   if (!in.f) throw Failure(std::string("cannot open: ") + std::strerror(errno));
-  gzbuffer(in.f, 1 << 17);  // only allowed before the first read
+  {  // only allowed before the first read; small files need no large buffer
+    std::error_code ec;
+    const auto size = std::filesystem::file_size(path, ec);
+    gzbuffer(in.f, static_cast<unsigned>(ec ? 1 << 17 : std::clamp<std::uintmax_t>(size, 1 << 12, 1 << 17)));
+  }
   std::array<unsigned char, kHeaderSize> h{};
   const int got = gzread(in.f, h.data(), static_cast<unsigned>(h.size()));
   if (got != static_cast<int>(h.size())) return;  // too short for NIfTI: ITK will say so
@@ -74,6 +79,13 @@ void nifti_precheck(const std::string& path, bool gzip, std::int64_t max_voxels)
   const bool swap = size_le != static_cast<std::int32_t>(kHeaderSize);
   if (swap && get<std::int32_t>(h.data(), true) != static_cast<std::int32_t>(kHeaderSize)) return;
   if (std::memcmp(h.data() + 344, "n+1\0", 4) != 0) return;  // not a single-file NIfTI-1
+
+  // ITK 5.2 takes the sform apart with vnl_svd, which abort()s the process on
+  // a non-finite matrix (found by fuzz_image): refuse one before ITK sees it.
+  if (get<std::int16_t>(h.data() + 254, swap) > 0)
+    for (int k = 0; k < 12; ++k)
+      if (!std::isfinite(get<float>(h.data() + 280 + 4 * k, swap)))
+        throw Failure("corrupt NIfTI header: the sform (srow_x, srow_y, srow_z) has non-finite entries");
 
   const auto ndim = get<std::int16_t>(h.data() + 40, swap);
   if (ndim < 1 || ndim > 7) return;  // ITK rejects it
@@ -100,7 +112,7 @@ void nifti_precheck(const std::string& path, bool gzip, std::int64_t max_voxels)
   }
   // Decompress (and discard) up to the end of the voxel data.
   std::uintmax_t have = kHeaderSize;
-  std::vector<unsigned char> buf(std::size_t(1) << 18);
+  std::vector<unsigned char> buf(static_cast<std::size_t>(std::min<std::uintmax_t>(std::uintmax_t(1) << 18, needed - have)));
   while (have < needed) {
     const auto want = static_cast<unsigned>(std::min<std::uintmax_t>(buf.size(), needed - have));
     const int r = gzread(in.f, buf.data(), want);
@@ -155,9 +167,28 @@ std::uintmax_t size_or_zero(const std::string& path) {
 
 }  // namespace
 
-void metaimage_precheck(const std::string& path, std::int64_t max_voxels) {
+std::uintmax_t data_capacity(std::uintmax_t file_bytes, bool compressed) {
+  constexpr std::uintmax_t kSlack = 65536;
+  const std::uintmax_t ratio = compressed ? 1100 : 1;
+  if (file_bytes > (std::numeric_limits<std::uintmax_t>::max() - kSlack) / ratio)
+    return std::numeric_limits<std::uintmax_t>::max();
+  return file_bytes * ratio + kSlack;
+}
+
+std::uintmax_t named_data_file_size(const std::string& header_path, const std::string& name) {
+  const std::filesystem::path file = std::filesystem::path(header_path).parent_path() / name;
+  std::error_code ec;
+  const auto st = std::filesystem::status(file, ec);
+  if (!std::filesystem::exists(st))
+    throw Failure(fmt::format("data file '{}' named by the header does not exist", file.string()));
+  if (!std::filesystem::is_regular_file(st))
+    throw Failure(fmt::format("data file '{}' named by the header is not a regular file", file.string()));
+  return size_or_zero(file.string());
+}
+
+std::optional<std::uintmax_t> metaimage_precheck(const std::string& path, std::int64_t max_voxels) {
   std::ifstream in(path, std::ios::binary);
-  if (!in) return;
+  if (!in) return std::nullopt;
   std::string header(64 * 1024, '\0');
   in.read(header.data(), static_cast<std::streamsize>(header.size()));
   header.resize(static_cast<std::size_t>(in.gcount()));
@@ -169,21 +200,37 @@ void metaimage_precheck(const std::string& path, std::int64_t max_voxels) {
   std::intmax_t header_size = 0;
   std::string data_file;
   std::size_t pos = 0, data_at = 0;
+  // The whole file is in `header` when it is shorter: then its last line counts
+  // even without a newline (MetaIO reads it so, e.g. an ElementDataFile name).
+  const bool whole = header.size() < 64 * 1024;
   while (pos < header.size()) {
-    const auto nl = header.find('\n', pos);
-    if (nl == std::string::npos) return;  // no complete ElementDataFile line: ITK's problem
+    auto nl = header.find('\n', pos);
+    if (nl == std::string::npos) {
+      if (!whole) return std::nullopt;  // a header beyond 64 kB: ITK's problem
+      nl = header.size();
+    }
     const std::string line = header.substr(pos, nl - pos);
     pos = nl + 1;
     const auto eq = line.find('=');
+    // MetaIO copies a field name into a 255-byte buffer unchecked: a longer
+    // one overflows it (glibc aborts; found by fuzz_image).
+    if ((eq == std::string::npos ? line.size() : eq) >= 255)
+      throw Failure("corrupt MetaImage header: a line or field name longer than 254 characters");
     if (eq == std::string::npos) continue;
     const std::string key = lower(strip(line.substr(0, eq)));
     const std::string val = strip(line.substr(eq + 1));
     std::istringstream vs(val);
-    if (key == "dimsize") {
+    if (key == "ndims" || key == "elementnumberofchannels") {
+      // MetaIO reads NDims values for several fields: a huge NDims makes it
+      // loop (nearly) forever (found by fuzz_image). It allows at most 10.
+      long long n = 0;
+      if (!(vs >> n) || n < 1 || n > (key == "ndims" ? 10 : 1024))
+        throw Failure(fmt::format("corrupt MetaImage header: {} = {}", key == "ndims" ? "NDims" : "ElementNumberOfChannels",
+                                  val.substr(0, 40)));
+      if (key == "elementnumberofchannels") channels = static_cast<std::uintmax_t>(n);
+    } else if (key == "dimsize") {
       dims.clear();
       for (std::uintmax_t d; vs >> d;) dims.push_back(d);
-    } else if (key == "elementnumberofchannels") {
-      vs >> channels;
     } else if (key == "elementtype") {
       value_size = met_size(val);
     } else if (key == "binarydata") {
@@ -201,31 +248,39 @@ void metaimage_precheck(const std::string& path, std::int64_t max_voxels) {
       break;
     }
   }
-  if (data_file.empty() || dims.empty() || value_size == 0 || channels == 0 || !binary) return;
-  std::vector<std::int64_t> sdims;
-  for (auto d : dims) {
-    if (d > static_cast<std::uintmax_t>(std::numeric_limits<std::int64_t>::max())) return;
-    sdims.push_back(static_cast<std::int64_t>(d));
-  }
-  const auto voxels = static_cast<std::uintmax_t>(checked_voxel_count(sdims, max_voxels));
-  if (voxels > std::numeric_limits<std::uintmax_t>::max() / (value_size * channels)) return;
-  const std::uintmax_t bytes = voxels * value_size * channels;
+  if (data_file.empty()) return std::nullopt;
+  const bool local = lower(data_file) == "local";
+  std::optional<std::uintmax_t> capacity;  // of a detached data file
   std::uintmax_t available = 0;
   std::string where = "the file";
-  if (lower(data_file) == "local") {
+  if (local) {
     const auto fsize = size_or_zero(path);
     available = fsize > data_at ? fsize - data_at : 0;
   } else {
+    // Several files (LIST, or a printf pattern with a range) would need each
+    // checked; label images come in one, so these are refused.
     if (lower(data_file) == "list" || data_file.find('%') != std::string::npos ||
-        data_file.find(' ') != std::string::npos || header_size < 0)
-      return;  // slices in several files, or data at the end: let ITK handle it
-    const std::filesystem::path raw = std::filesystem::path(path).parent_path() / data_file;
-    if (!std::filesystem::exists(raw))
-      throw Failure(fmt::format("data file '{}' named by the header does not exist", raw.string()));
-    const auto fsize = size_or_zero(raw.string());
-    available = fsize > static_cast<std::uintmax_t>(header_size) ? fsize - static_cast<std::uintmax_t>(header_size) : 0;
-    where = "'" + raw.string() + "'";
+        data_file.find(' ') != std::string::npos)
+      throw Failure("MetaImage data split over several files (ElementDataFile = LIST or a pattern) is not "
+                    "supported; write the image as one file");
+    const auto fsize = named_data_file_size(path, data_file);
+    // HeaderSize -1: the data is the end of the file.
+    const auto skip = header_size > 0 ? static_cast<std::uintmax_t>(header_size) : 0;
+    available = fsize > skip ? fsize - skip : 0;
+    capacity = data_capacity(available, compressed || !binary);
+    where = "'" + (std::filesystem::path(path).parent_path() / data_file).string() + "'";
   }
+  if (dims.empty() || value_size == 0 || channels == 0 || !binary) return capacity;
+  std::vector<std::int64_t> sdims;
+  for (auto d : dims) {
+    if (d > static_cast<std::uintmax_t>(std::numeric_limits<std::int64_t>::max()))
+      throw Failure(fmt::format("image size {} is absurd", d));
+    sdims.push_back(static_cast<std::int64_t>(d));
+  }
+  const auto voxels = static_cast<std::uintmax_t>(checked_voxel_count(sdims, max_voxels));
+  if (voxels > std::numeric_limits<std::uintmax_t>::max() / (value_size * channels))
+    throw Failure(fmt::format("image of {} voxels is too large for memory", dims_string(sdims)));
+  const std::uintmax_t bytes = voxels * value_size * channels;
   if (compressed) {
     if (compressed_size && available < *compressed_size)
       throw Failure(fmt::format("file is truncated: the header promises {} bytes of compressed data but {} has {}",
@@ -234,6 +289,7 @@ void metaimage_precheck(const std::string& path, std::int64_t max_voxels) {
     throw Failure(fmt::format("file is truncated: {} voxels need {} bytes of data but {} has {}",
                               dims_string(sdims), bytes, where, available));
   }
+  return capacity;
 }
 
 // ------------------------------------------------------------------ TIFF --
@@ -290,6 +346,11 @@ void tiff_precheck(const std::string& path) {
     for (std::size_t e = 0; e < n; ++e) {
       const unsigned char* entry = entries.data() + 12 * e;
       const auto tag = get<std::uint16_t>(entry, swap);
+      // DateTime is 20 ASCII bytes by the standard; libtiff keeps a shorter
+      // one as it is, and ITK 5.2 then copies 20 bytes out of it (a heap
+      // overflow, found by fuzz_image).
+      if (tag == 306 && (get<std::uint16_t>(entry + 2, swap) != 2 || get<std::uint32_t>(entry + 4, swap) < 20))
+        throw Failure(fmt::format("corrupt TIFF: page {} has a DateTime tag that is not 20 characters", page));
       if (tag == 273 || tag == 324) offsets = tag_values(entry);
       if (tag == 279 || tag == 325) counts = tag_values(entry);
     }
@@ -388,23 +449,28 @@ void png_precheck(const std::string& path) {
 
 // ------------------------------------------------------------------ NRRD --
 
-void nrrd_precheck(const std::string& path, std::int64_t max_voxels) {
+std::optional<std::uintmax_t> nrrd_precheck(const std::string& path, std::int64_t max_voxels) {
   std::ifstream in(path, std::ios::binary);
-  if (!in) return;
+  if (!in) return std::nullopt;
   std::string header(64 * 1024, '\0');
   in.read(header.data(), static_cast<std::streamsize>(header.size()));
   header.resize(static_cast<std::size_t>(in.gcount()));
-  if (header.rfind("NRRD000", 0) != 0) return;
+  if (header.rfind("NRRD000", 0) != 0) return std::nullopt;
 
   std::vector<std::int64_t> dims;
   std::uintmax_t value_size = 0;
   std::string encoding;
   bool detached = false, skips = false;
+  std::string data_file;
   std::size_t pos = header.find('\n');
   std::size_t data_at = 0;
+  const bool whole = header.size() < 64 * 1024;  // then the last line counts without a newline
   while (pos != std::string::npos && pos + 1 < header.size()) {
-    const auto nl = header.find('\n', pos + 1);
-    if (nl == std::string::npos) return;
+    auto nl = header.find('\n', pos + 1);
+    if (nl == std::string::npos) {
+      if (!whole) return std::nullopt;
+      nl = header.size();
+    }
     std::string line = header.substr(pos + 1, nl - pos - 1);
     pos = nl;
     if (!line.empty() && line.back() == '\r') line.pop_back();
@@ -437,13 +503,22 @@ void nrrd_precheck(const std::string& path, std::int64_t max_voxels) {
       encoding = lower(val);
     } else if (key == "data file" || key == "datafile") {
       detached = true;
+      data_file = val;
     } else if (key == "line skip" || key == "lineskip" || key == "byte skip" || key == "byteskip") {
       skips = true;
     }
   }
-  if (data_at == 0 || dims.empty() || detached || skips || value_size == 0) return;
+  std::optional<std::uintmax_t> capacity;
+  if (detached) {
+    if (lower(data_file) == "list" || data_file.find(' ') != std::string::npos ||
+        data_file.find('%') != std::string::npos)
+      throw Failure("NRRD data split over several files (data file: LIST or a pattern) is not supported; write "
+                    "the image as one file");
+    capacity = data_capacity(named_data_file_size(path, data_file), encoding != "raw");
+  }
+  if (data_at == 0 || dims.empty() || detached || skips || value_size == 0) return capacity;
   const auto voxels = static_cast<std::uintmax_t>(checked_voxel_count(dims, max_voxels));
-  if (voxels > std::numeric_limits<std::uintmax_t>::max() / value_size) return;
+  if (voxels > std::numeric_limits<std::uintmax_t>::max() / value_size) return capacity;
   const std::uintmax_t bytes = voxels * value_size;
   const std::uintmax_t fsize = size_or_zero(path);
   const std::uintmax_t have = fsize > data_at ? fsize - data_at : 0;
@@ -453,6 +528,7 @@ void nrrd_precheck(const std::string& path, std::int64_t max_voxels) {
   if ((encoding == "gzip" || encoding == "gz") && bytes > have * kDeflateMaxRatio + 1024)
     throw Failure(fmt::format("file is truncated: {} voxels need {} bytes of data, more than its {} compressed "
                               "bytes can hold", dims_string(dims), bytes, have));
+  return capacity;
 }
 
 }  // namespace hord::io

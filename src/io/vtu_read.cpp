@@ -675,14 +675,16 @@ RawMesh read_vtu(std::string_view text, const MeshReadOptions& options) {
   }
   raw.label_source = label_name.empty() ? "none (all cells label 1)" : label_name;
 
-  std::size_t total_points = 0, total_cells = 0;
+  // A point takes at least 3 bytes in any encoding, a cell at least 2. Each
+  // count is checked before it is added, so the sums cannot wrap around.
+  const std::uint64_t room = text.size() * (f.zlib ? kMaxZlibRatio : 1);
+  std::uint64_t total_points = 0, total_cells = 0;
   for (const auto& piece : f.pieces) {
+    check_count(piece.num_points, 3, room - std::min(room, total_points * 3), "NumberOfPoints");
+    check_count(piece.num_cells, 2, room - std::min(room, total_cells * 2), "NumberOfCells");
     total_points += piece.num_points;
     total_cells += piece.num_cells;
   }
-  // A point takes at least 3 bytes in any encoding, a cell at least 2.
-  check_count(total_points, 3, text.size() * (f.zlib ? kMaxZlibRatio : 1), "NumberOfPoints");
-  check_count(total_cells, 2, text.size() * (f.zlib ? kMaxZlibRatio : 1), "NumberOfCells");
 
   for (std::size_t pi = 0; pi < f.pieces.size(); ++pi) {
     const PieceInfo& piece = f.pieces[pi];
