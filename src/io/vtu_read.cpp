@@ -12,6 +12,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <deque>
 #include <optional>
 #include <utility>
 
@@ -81,7 +82,7 @@ struct ArrayInfo {
 struct PieceInfo {
   std::uint64_t num_points = 0, num_cells = 0;
   std::optional<ArrayInfo> points, connectivity, offsets, types;
-  std::vector<ArrayInfo> cell_arrays;
+  std::deque<ArrayInfo> cell_arrays;  // deques: the scanner keeps a pointer to the open one
 };
 
 struct VtuFile {
@@ -92,7 +93,7 @@ struct VtuFile {
   bool have_appended = false;
   bool appended_base64 = false;
   std::size_t appended_base = 0;  // first byte after '_'
-  std::vector<PieceInfo> pieces;
+  std::deque<PieceInfo> pieces;  // (a crafted file may open pieces and arrays inside it; found by fuzz_vtu)
 };
 
 std::uint64_t parse_u64(const std::string& s, const char* what) {
