@@ -330,7 +330,8 @@ class MshParser {
         bc_.need(n * (std::uint64_t(dsize_) + 8 * (3 + extra)), "node block");
         for (std::size_t i = 0; i < n; ++i) tags_[base + i] = bin_size("a node tag");
         if (extra == 0) {
-          std::memcpy(points_.data() + base, bc_.ptr(), n * 24);
+          // (memcpy from/to a null pointer is undefined even for 0 bytes: an empty block, found by fuzz_msh)
+          if (n > 0) std::memcpy(points_.data() + base, bc_.ptr(), n * 24);
           bc_.skip(n * 24, "coordinates");
         } else {
           for (std::size_t i = 0; i < n; ++i) {
