@@ -2,6 +2,7 @@
 #include <iostream>
 
 #include "cli.hpp"
+#include "hord/atomic_file.hpp"
 
 namespace hord::cli {
 std::vector<Registrar>& registrars() {
@@ -16,6 +17,8 @@ int fail(const std::string& message) {
 
 int main(int argc, char** argv) {
   using namespace hord::cli;
+  // Ctrl-C or a kill during a write leaves no partial output nor temporary.
+  hord::remove_temporaries_on_signal();
   CLI::App app{"hord: guaranteed-quality, faithful, homeomorphic meshes of segmented images"};
   app.set_version_flag("--version", "hord 0.1.0");
   app.require_subcommand(1);

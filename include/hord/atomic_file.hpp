@@ -21,6 +21,14 @@ Result<void> write_atomically(const std::string& path,
                               const std::function<Result<void>(const std::string& tmp_path)>& write,
                               const std::string& temp_suffix = {});
 
+// Makes SIGINT, SIGTERM and SIGHUP remove the temporaries of the
+// write_atomically calls in progress before the process dies of the signal
+// (as it would have without the handler: same signal, same exit status), so
+// an interrupted command leaves neither a partial file nor a temporary.
+// Signals the process ignores stay ignored. Call once, early in main; the
+// handler is async-signal-safe (it only unlink()s paths kept in a fixed table).
+void remove_temporaries_on_signal();
+
 // Binary output stream with error checking, for writers.
 class OutFile {
  public:

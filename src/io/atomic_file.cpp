@@ -1,8 +1,10 @@
 #include "hord/atomic_file.hpp"
 
+#include <signal.h>
 #include <unistd.h>
 
 #include <algorithm>
+#include <atomic>
 #include <cctype>
 #include <cerrno>
 #include <cstring>
@@ -12,6 +14,56 @@
 namespace hord {
 
 namespace {
+
+// Temporaries being written, for the signal handler: a fixed table of paths,
+// each published by an atomic state (lock-free, so safe to read in a handler).
+// A slot is claimed (kWriting) while its path is copied in, then kLive.
+constexpr int kSlots = 32;
+constexpr std::size_t kPathBytes = 4096;
+enum SlotState : int { kFree = 0, kWriting = 1, kLive = 2 };
+struct TempSlot {
+  std::atomic<int> state{kFree};
+  char path[kPathBytes];
+};
+TempSlot g_temps[kSlots];
+static_assert(std::atomic<int>::is_always_lock_free);
+
+// Registers `path` until destroyed (a path that does not fit is not covered).
+class TempRegistration {
+ public:
+  explicit TempRegistration(const std::string& path) {
+    if (path.size() >= kPathBytes) return;
+    for (int i = 0; i < kSlots; ++i) {
+      int expected = kFree;
+      if (g_temps[i].state.compare_exchange_strong(expected, kWriting, std::memory_order_acquire)) {
+        std::memcpy(g_temps[i].path, path.c_str(), path.size() + 1);
+        g_temps[i].state.store(kLive, std::memory_order_release);
+        slot_ = i;
+        return;
+      }
+    }
+  }
+  ~TempRegistration() {
+    if (slot_ >= 0) g_temps[slot_].state.store(kFree, std::memory_order_release);
+  }
+  TempRegistration(const TempRegistration&) = delete;
+  TempRegistration& operator=(const TempRegistration&) = delete;
+
+ private:
+  int slot_ = -1;
+};
+
+extern "C" void remove_temporaries_and_die(int sig) {
+  for (auto& t : g_temps)
+    if (t.state.load(std::memory_order_acquire) == kLive) ::unlink(t.path);
+  // Die of the same signal, as without the handler.
+  struct sigaction dfl {};
+  dfl.sa_handler = SIG_DFL;
+  sigemptyset(&dfl.sa_mask);
+  ::sigaction(sig, &dfl, nullptr);
+  ::raise(sig);
+}
+
 std::string temp_name(const std::string& path, const std::string& temp_suffix) {
   static thread_local std::mt19937_64 rng{std::random_device{}()};
   char buf[32];
@@ -35,6 +87,7 @@ Result<void> write_atomically(const std::string& path,
                               const std::function<Result<void>(const std::string&)>& write,
                               const std::string& temp_suffix) {
   const std::string tmp = temp_name(path, temp_suffix);
+  const TempRegistration registered(tmp);  // before the file exists, until it is renamed or removed
   Result<void> r = catch_failure(path, [&] { return write(tmp); });
   if (!r) {
     std::error_code ec;
@@ -48,6 +101,19 @@ Result<void> write_atomically(const std::string& path,
     return Error{path + ": cannot create file: " + why};
   }
   return {};
+}
+
+void remove_temporaries_on_signal() {
+  for (const int sig : {SIGINT, SIGTERM, SIGHUP}) {
+    struct sigaction old {};
+    if (::sigaction(sig, nullptr, &old) != 0 || old.sa_handler == SIG_IGN) continue;
+    struct sigaction sa {};
+    sa.sa_handler = remove_temporaries_and_die;
+    sigemptyset(&sa.sa_mask);
+    // Block the other two while cleaning up, so one handler runs at a time.
+    for (const int other : {SIGINT, SIGTERM, SIGHUP}) sigaddset(&sa.sa_mask, other);
+    ::sigaction(sig, &sa, nullptr);
+  }
 }
 
 OutFile::OutFile(const std::string& path) : path_(path) {
