@@ -16,6 +16,10 @@
 namespace hord {
 
 namespace {
+constexpr double kMaxVoxelsFromImage = 1 << 19;  // |u| bound for exact predicates
+}  // namespace
+
+namespace {
 
 struct Stopwatch {
   std::chrono::steady_clock::time_point t = std::chrono::steady_clock::now();
@@ -85,6 +89,13 @@ CheckReport check_mesh(const LabelImage<D>& image, const Mesh<D>& mesh, const Ch
     for (int a = 0; a < D; ++a) {
       const double s = g.u[i][a] * detail::kLatticeDenominator;
       if (!std::isfinite(s)) throw Failure(fmt::format("mesh point {} has a non-finite coordinate", i));
+      // The exact predicates take coordinates below 2^40 units of 2^-20 voxel
+      // (validity.hpp); a point 2^19 voxels away is not a mesh of this image
+      // (and would overflow them: found by fuzz_check).
+      if (!(std::abs(g.u[i][a]) < kMaxVoxelsFromImage))
+        throw Failure(fmt::format("mesh point {} lies {:.3g} voxels from the image, beyond the {} voxels hord check "
+                                  "can measure exactly (not a mesh of this image?)",
+                                  i, std::abs(g.u[i][a]), kMaxVoxelsFromImage));
       if (std::abs(s - std::round(s)) > 1e-6 * detail::kLatticeDenominator) lattice = false;
     }
   }

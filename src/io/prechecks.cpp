@@ -42,7 +42,7 @@
 namespace hord::io {
 namespace {
 
-constexpr std::size_t kHeaderSize = 348;
+constexpr std::size_t kHeaderSize = 348, kHeader2Size = 540;  // NIfTI-1, NIfTI-2
 
 template <class T>
 T get(const unsigned char* p, bool swap) {
@@ -72,20 +72,32 @@ void nifti_precheck(const std::string& path, bool gzip, std::int64_t max_voxels)
     const auto size = std::filesystem::file_size(path, ec);
     gzbuffer(in.f, static_cast<unsigned>(ec ? 1 << 17 : std::clamp<std::uintmax_t>(size, 1 << 12, 1 << 17)));
   }
-  std::array<unsigned char, kHeaderSize> h{};
+  std::array<unsigned char, kHeader2Size> h{};  // room for a NIfTI-2 header
   const int got = gzread(in.f, h.data(), static_cast<unsigned>(h.size()));
-  if (got != static_cast<int>(h.size())) return;  // too short for NIfTI: ITK will say so
+  if (got < static_cast<int>(kHeaderSize)) return;  // too short for NIfTI: ITK will say so
+
+  // ITK 5.2 takes the sform apart with vnl_svd, which abort()s the process on
+  // a non-finite matrix (found by fuzz_image, also with NIfTI-2 magic in a
+  // NIfTI-1 header): refuse one before ITK sees it, whatever the magic says.
+  for (const bool sw : {false, true}) {
+    const auto hsize = get<std::int32_t>(h.data(), sw);
+    if (hsize == static_cast<std::int32_t>(kHeaderSize) && h[344] == 'n' && get<std::int16_t>(h.data() + 254, sw) > 0) {
+      for (int k = 0; k < 12; ++k)
+        if (!std::isfinite(get<float>(h.data() + 280 + 4 * k, sw)))
+          throw Failure("corrupt NIfTI header: the sform (srow_x, srow_y, srow_z) has non-finite entries");
+    }
+    if (hsize == static_cast<std::int32_t>(kHeader2Size) && got >= static_cast<int>(kHeader2Size) &&
+        get<std::int32_t>(h.data() + 348, sw) > 0) {  // NIfTI-2: sform_code, then double srow_x/y/z at 400
+      for (int k = 0; k < 12; ++k)
+        if (!std::isfinite(get<double>(h.data() + 400 + 8 * k, sw)))
+          throw Failure("corrupt NIfTI-2 header: the sform (srow_x, srow_y, srow_z) has non-finite entries");
+    }
+  }
+
   const auto size_le = get<std::int32_t>(h.data(), false);
   const bool swap = size_le != static_cast<std::int32_t>(kHeaderSize);
   if (swap && get<std::int32_t>(h.data(), true) != static_cast<std::int32_t>(kHeaderSize)) return;
   if (std::memcmp(h.data() + 344, "n+1\0", 4) != 0) return;  // not a single-file NIfTI-1
-
-  // ITK 5.2 takes the sform apart with vnl_svd, which abort()s the process on
-  // a non-finite matrix (found by fuzz_image): refuse one before ITK sees it.
-  if (get<std::int16_t>(h.data() + 254, swap) > 0)
-    for (int k = 0; k < 12; ++k)
-      if (!std::isfinite(get<float>(h.data() + 280 + 4 * k, swap)))
-        throw Failure("corrupt NIfTI header: the sform (srow_x, srow_y, srow_z) has non-finite entries");
 
   const auto ndim = get<std::int16_t>(h.data() + 40, swap);
   if (ndim < 1 || ndim > 7) return;  // ITK rejects it
@@ -111,7 +123,7 @@ void nifti_precheck(const std::string& path, bool gzip, std::int64_t max_voxels)
     return;
   }
   // Decompress (and discard) up to the end of the voxel data.
-  std::uintmax_t have = kHeaderSize;
+  std::uintmax_t have = static_cast<std::uintmax_t>(got);  // what the header read consumed
   std::vector<unsigned char> buf(static_cast<std::size_t>(std::min<std::uintmax_t>(std::uintmax_t(1) << 18, needed - have)));
   while (have < needed) {
     const auto want = static_cast<unsigned>(std::min<std::uintmax_t>(buf.size(), needed - have));
@@ -185,6 +197,51 @@ std::uintmax_t named_data_file_size(const std::string& header_path, const std::s
     throw Failure(fmt::format("data file '{}' named by the header is not a regular file", file.string()));
   return size_or_zero(file.string());
 }
+
+namespace {
+
+// Inflates (and discards) `length` bytes of compressed voxel data at `offset`
+// the way MetaIO does (zlib or gzip header) until `bytes` come out: MetaIO 5.2
+// loops forever on a stream that is corrupt or ends early (found by fuzz_image).
+void check_inflates(const std::string& file, std::uintmax_t offset, std::uintmax_t length, std::uintmax_t bytes,
+                    const std::string& where) {
+  std::ifstream in(file, std::ios::binary);
+  in.seekg(static_cast<std::streamoff>(offset));
+  z_stream z{};
+  if (inflateInit2(&z, 15 + 32) != Z_OK) throw Failure("zlib: cannot initialise");
+  std::vector<unsigned char> ibuf(std::size_t(1) << 16), obuf(std::size_t(1) << 16);
+  std::uintmax_t left = length, produced = 0;
+  bool corrupt = false;
+  while (produced < bytes) {
+    if (z.avail_in == 0 && left > 0) {
+      const auto n = static_cast<std::streamsize>(std::min<std::uintmax_t>(left, ibuf.size()));
+      in.read(reinterpret_cast<char*>(ibuf.data()), n);
+      const auto got = static_cast<std::uintmax_t>(in.gcount());
+      if (got == 0) break;
+      left -= got;
+      z.next_in = ibuf.data();
+      z.avail_in = static_cast<uInt>(got);
+    }
+    z.next_out = obuf.data();
+    z.avail_out = static_cast<uInt>(obuf.size());
+    const uInt in_before = z.avail_in;
+    const int rc = inflate(&z, Z_NO_FLUSH);
+    const uInt out_made = static_cast<uInt>(obuf.size()) - z.avail_out;
+    produced += out_made;
+    if (rc == Z_STREAM_END) break;
+    if (rc != Z_OK && rc != Z_BUF_ERROR) {
+      corrupt = true;
+      break;
+    }
+    if (out_made == 0 && z.avail_in == in_before && (z.avail_in > 0 || left == 0)) break;  // no progress
+  }
+  inflateEnd(&z);
+  if (produced < bytes)
+    throw Failure(fmt::format("{} compressed voxel data: {} bytes decompress from {}, the image needs {}",
+                              corrupt ? "corrupt" : "truncated", produced, where, bytes));
+}
+
+}  // namespace
 
 std::optional<std::uintmax_t> metaimage_precheck(const std::string& path, std::int64_t max_voxels) {
   std::ifstream in(path, std::ios::binary);
@@ -285,6 +342,9 @@ std::optional<std::uintmax_t> metaimage_precheck(const std::string& path, std::i
     if (compressed_size && available < *compressed_size)
       throw Failure(fmt::format("file is truncated: the header promises {} bytes of compressed data but {} has {}",
                                 *compressed_size, where, available));
+    const std::string file = local ? path : (std::filesystem::path(path).parent_path() / data_file).string();
+    const std::uintmax_t offset = local ? data_at : (header_size > 0 ? static_cast<std::uintmax_t>(header_size) : 0);
+    check_inflates(file, offset, compressed_size ? *compressed_size : available, bytes, where);
   } else if (available < bytes) {
     throw Failure(fmt::format("file is truncated: {} voxels need {} bytes of data but {} has {}",
                               dims_string(sdims), bytes, where, available));
