@@ -13,6 +13,8 @@
 #include "hord/progress.hpp"
 #include "hord/slice.hpp"
 #include "io_helpers.hpp"
+#include "pipeline/memory_estimate.hpp"
+#include "util/peak_memory.hpp"
 
 namespace hord::cli {
 namespace {
@@ -21,6 +23,8 @@ struct MeshArgs {
   double angle = 15.0;
   std::optional<double> hausdorff, h_im, h_mi;
   bool mm = false, no_decimate = false, quiet = false, keep_background = false, no_verify = false, msh_binary = false;
+  std::optional<double> max_memory_gb;  // refuse above this estimated peak
+  bool no_memory_check = false;
   int threads = 0;
   int background = 0;
   int msh_version = 41;
@@ -59,6 +63,13 @@ int mesh_and_write(const LabelImage<D>& im, const MeshArgs& a, std::chrono::stea
   o.background = static_cast<Label>(a.background);
   o.keep_background = a.keep_background;
   o.verify = !a.no_verify;
+  // Refuse before refinement when the estimated peak does not fit.
+  const MemoryEstimate memory = estimate_mesh_memory(im, o);
+  if (!a.no_memory_check) {
+    const auto max_bytes = static_cast<std::int64_t>(a.max_memory_gb.value_or(0.0) * 1e9);
+    if (auto why = memory_refusal(memory, available_memory_bytes(), current_rss_kb() * 1024, max_bytes))
+      return fail(a.input + ": " + *why);
+  }
   Progress progress(!a.quiet);
   o.progress = [&](const std::string& s, double f) { progress.update(s, f); };
   auto r = make_mesh(im, o);
@@ -114,8 +125,12 @@ int mesh_and_write(const LabelImage<D>& im, const MeshArgs& a, std::chrono::stea
   std::cout << "peak memory after each stage:";
   for (const auto& [st, kb] : r->peak_rss_kb_after) std::cout << fmt::format(" {} {:.0f} MB", st, static_cast<double>(kb) / 1024.0);
   std::cout << "\n";
+  std::cout << fmt::format("memory estimate: {:.0f} MB ({} voxels, {} boundary voxels, {} labels)\n",
+                           static_cast<double>(memory.bytes) / 1e6, memory.voxels, memory.boundary_voxels, memory.labels);
   if (!a.report.empty()) {
     auto j = to_json(*r, o);
+    j["memory_estimate"] = {{"bytes", memory.bytes}, {"voxels", memory.voxels},
+                            {"boundary_voxels", memory.boundary_voxels}, {"labels", memory.labels}};
     j["seconds_total"] = total;
     j["input"] = a.input;
     j["output"]["file"] = a.output;
@@ -148,6 +163,11 @@ Register reg([](CLI::App& app, Context& ctx) {
   c->add_flag("--no-verify", args->no_verify, "skip the final hord check of the result");
   c->add_option("--msh-version", args->msh_version, "Gmsh format: 41 or 22")->check(CLI::IsMember({22, 41}));
   c->add_flag("--msh-binary", args->msh_binary, "binary Gmsh file");
+  c->add_option("--max-memory", args->max_memory_gb,
+                 "refuse (exit 2) when the estimated peak memory exceeds this many GB (always refused beyond the "
+                 "memory available)")
+      ->check(CLI::PositiveNumber);
+  c->add_flag("--no-memory-check", args->no_memory_check, "mesh even when the memory estimate says it will not fit");
   c->add_flag("-q,--quiet", args->quiet, "no progress output");
   c->callback([args, &ctx] { ctx.result = run(*args); });
 });
