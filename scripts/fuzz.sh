@@ -92,7 +92,8 @@ fi
 printf '%-9s %8s %12s %9s %8s %8s %s\n' harness seconds executions exec/s cov ft findings
 for h in "${harnesses[@]}"; do
   mkdir -p "build-fuzz/corpus/$h" "build-fuzz/artifacts/$h"
-  before=$(ls "build-fuzz/artifacts/$h" | wc -l)
+  findings() { ls "build-fuzz/artifacts/$1" | grep -cE '^(crash|leak|timeout|oom)-' || true; }  # not slow-unit-*
+  before=$(findings "$h")
   log="build-fuzz/logs/$h-$(date +%Y%m%d-%H%M%S).log"
   # shellcheck disable=SC2046
   build-fuzz/fuzz/fuzz_"$h" $(opts "$h") -max_total_time="$seconds" -artifact_prefix="build-fuzz/artifacts/$h/" \
@@ -100,12 +101,12 @@ for h in "${harnesses[@]}"; do
   execs=$(grep -oE 'stat::number_of_executed_units: *[0-9]+' "$log" | tail -1 | awk '{print $2}')
   rate=$(grep -oE 'stat::average_exec_per_sec: *[0-9]+' "$log" | tail -1 | awk '{print $2}')
   cov=$(grep -oE 'cov: [0-9]+ ft: [0-9]+' "$log" | tail -1)
-  found=$(( $(ls "build-fuzz/artifacts/$h" | wc -l) - before ))
+  found=$(( $(findings "$h") - before ))
   printf '%-9s %8s %12s %9s %8s %8s %s\n' "$h" "$seconds" "${execs:-?}" "${rate:-?}" \
     "$(awk '{print $2}' <<<"${cov:-? ? ? ?}")" "$(awk '{print $4}' <<<"${cov:-? ? ? ?}")" "$found (log $log)"
   printf '%s\t%s\t%s\t%s\t%s\t%s\t%s\n' "$(date -Is)" "$h" "$seconds" "${execs:-0}" \
     "$(awk '{print $2}' <<<"${cov:-? ? ? ?}")" "$(awk '{print $4}' <<<"${cov:-? ? ? ?}")" "$found" >>build-fuzz/fuzz-runs.tsv
   if ((found)); then
-    ls -t "build-fuzz/artifacts/$h" | head -n "$found" | sed "s|^|    build-fuzz/artifacts/$h/|"
+    ls -t "build-fuzz/artifacts/$h" | grep -E '^(crash|leak|timeout|oom)-' | head -n "$found" | sed "s|^|    build-fuzz/artifacts/$h/|"
   fi
 done
