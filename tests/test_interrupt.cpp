@@ -101,6 +101,9 @@ TEST(Interrupt, HordMeshLeavesNothingBehind) {
   const std::string img = dir + "/img.nii.gz";
   auto r = hord::test::run(hord::test::kCli, "phantom voronoi --size 40 -o " + img);
   ASSERT_EQ(r.code, 0) << r.err;
+  // While meshing: the full pipeline (decimation and verification take many
+  // seconds), killed after 0.5 s. During the write: a fast undecimated run
+  // with a large ASCII output, killed as soon as its temporary appears.
   const std::pair<int, bool> cases[] = {{SIGINT, false}, {SIGTERM, true}, {SIGINT, true}};
   for (const auto& [sig, during_write] : cases) {
     {
@@ -110,20 +113,27 @@ TEST(Interrupt, HordMeshLeavesNothingBehind) {
         const int devnull = ::open("/dev/null", O_WRONLY);
         ::dup2(devnull, 1);
         ::dup2(devnull, 2);
-        // A big ASCII output of the undecimated mesh makes the write last.
-        ::execl(hord::test::kCli.c_str(), "hord", "mesh", img.c_str(), "-o", out.c_str(), "-q", "--no-decimate",
-                "--no-verify", static_cast<char*>(nullptr));
+        if (during_write)  // a big ASCII output of the undecimated mesh makes the write last
+          ::execl(hord::test::kCli.c_str(), "hord", "mesh", img.c_str(), "-o", out.c_str(), "-q", "--no-decimate",
+                  "--no-verify", static_cast<char*>(nullptr));
+        else
+          ::execl(hord::test::kCli.c_str(), "hord", "mesh", img.c_str(), "-o", out.c_str(), "-q",
+                  static_cast<char*>(nullptr));
         _exit(127);
       }
       bool saw_temp = false;
       const auto t0 = std::chrono::steady_clock::now();
       int status = 0;
+      bool finished_first = false;
       for (;;) {
-        if (waitpid(pid, &status, WNOHANG) == pid) break;  // finished before we could signal it
+        if (waitpid(pid, &status, WNOHANG) == pid) {  // finished before we could signal it
+          finished_first = true;
+          break;
+        }
         const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
         bool temp = false;
         for (const auto& f : files_in(dir)) temp = temp || f.find(".tmp-") != std::string::npos;
-        if ((during_write && temp) || (!during_write && s > 1.0) || s > 120) {
+        if ((during_write && temp) || (!during_write && s > 0.5) || s > 120) {
           saw_temp = temp;
           ::kill(pid, sig);
           waitpid(pid, &status, 0);
@@ -132,6 +142,13 @@ TEST(Interrupt, HordMeshLeavesNothingBehind) {
         std::this_thread::sleep_for(std::chrono::microseconds(200));
       }
       const auto left = files_in(dir);
+      if (finished_first) {
+        fs::remove(out);
+        ADD_FAILURE() << "hord mesh finished before it could be interrupted ("
+                      << (during_write ? "its write was too quick to be seen" : "meshing took under 0.5 s")
+                      << "); make the input larger";
+        continue;
+      }
       if (during_write && !saw_temp) {
         // The write was too quick to be caught: nothing to assert about it.
         fs::remove(out);
