@@ -79,13 +79,20 @@ void nifti_precheck(const std::string& path, bool gzip, std::int64_t max_voxels)
   // ITK 5.2 takes the sform apart with vnl_svd, which abort()s the process on
   // a non-finite matrix (found by fuzz_image, also with NIfTI-2 magic in a
   // NIfTI-1 header): refuse one before ITK sees it, whatever the magic says.
+  // The byte order is niftilib's (need_nhdr_swap): dim[0] in 1..7, else the
+  // header size; niftilib does not insist on the size being 348.
+  const auto d0 = get<std::int16_t>(h.data() + 40, false), d0s = get<std::int16_t>(h.data() + 40, true);
+  std::optional<bool> order;
+  if (d0 >= 1 && d0 <= 7) order = false;
+  else if (d0s >= 1 && d0s <= 7) order = true;
+  else if (d0 == 0 && get<std::int32_t>(h.data(), false) == static_cast<std::int32_t>(kHeaderSize)) order = false;
+  else if (d0 == 0 && get<std::int32_t>(h.data(), true) == static_cast<std::int32_t>(kHeaderSize)) order = true;
+  if (order && h[344] == 'n' && get<std::int16_t>(h.data() + 254, *order) > 0)
+    for (int k = 0; k < 12; ++k)
+      if (!std::isfinite(get<float>(h.data() + 280 + 4 * k, *order)))
+        throw Failure("corrupt NIfTI header: the sform (srow_x, srow_y, srow_z) has non-finite entries");
   for (const bool sw : {false, true}) {
     const auto hsize = get<std::int32_t>(h.data(), sw);
-    if (hsize == static_cast<std::int32_t>(kHeaderSize) && h[344] == 'n' && get<std::int16_t>(h.data() + 254, sw) > 0) {
-      for (int k = 0; k < 12; ++k)
-        if (!std::isfinite(get<float>(h.data() + 280 + 4 * k, sw)))
-          throw Failure("corrupt NIfTI header: the sform (srow_x, srow_y, srow_z) has non-finite entries");
-    }
     if (hsize == static_cast<std::int32_t>(kHeader2Size) && got >= static_cast<int>(kHeader2Size) &&
         get<std::int32_t>(h.data() + 348, sw) > 0) {  // NIfTI-2: sform_code, then double srow_x/y/z at 400
       for (int k = 0; k < 12; ++k)
@@ -170,6 +177,9 @@ std::uintmax_t met_size(std::string type) {
   if (type == "met_long_long" || type == "met_ulong_long" || type == "met_double") return 8;
   return 0;
 }
+
+// The text up to the first NUL, as C code sees it.
+std::string c_string(const std::string& s) { return s.substr(0, s.find('\0')); }
 
 std::uintmax_t size_or_zero(const std::string& path) {
   std::error_code ec;
@@ -274,8 +284,10 @@ std::optional<std::uintmax_t> metaimage_precheck(const std::string& path, std::i
     if ((eq == std::string::npos ? line.size() : eq) >= 255)
       throw Failure("corrupt MetaImage header: a line or field name longer than 254 characters");
     if (eq == std::string::npos) continue;
-    const std::string key = lower(strip(line.substr(0, eq)));
-    const std::string val = strip(line.substr(eq + 1));
+    // MetaIO compares names and copies values as C strings: a NUL ends them
+    // ("ElementDataFile\0\0...NDims = 3%..." is an ElementDataFile; found by fuzz_image).
+    const std::string key = lower(strip(c_string(line.substr(0, eq))));
+    const std::string val = strip(c_string(line.substr(eq + 1)));
     std::istringstream vs(val);
     if (key == "ndims" || key == "elementnumberofchannels") {
       // MetaIO reads NDims values for several fields: a huge NDims makes it
@@ -541,8 +553,8 @@ std::optional<std::uintmax_t> nrrd_precheck(const std::string& path, std::int64_
     if (line[0] == '#') continue;
     const auto colon = line.find(':');
     if (colon == std::string::npos) continue;
-    const std::string key = lower(strip(line.substr(0, colon)));
-    std::string val = strip(line.substr(colon + 1));
+    const std::string key = lower(strip(c_string(line.substr(0, colon))));  // as teem reads it
+    std::string val = strip(c_string(line.substr(colon + 1)));
     if (!val.empty() && val[0] == '=') continue;  // "key:=value" pairs
     std::istringstream vs(val);
     if (key == "sizes") {
