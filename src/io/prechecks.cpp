@@ -91,6 +91,19 @@ void nifti_precheck(const std::string& path, bool gzip, std::int64_t max_voxels)
     for (int k = 0; k < 12; ++k)
       if (!std::isfinite(get<float>(h.data() + 280 + 4 * k, *order)))
         throw Failure("corrupt NIfTI header: the sform (srow_x, srow_y, srow_z) has non-finite entries");
+  // niftilib sizes its read by bitpix, ITK its copy by the datatype: a
+  // mismatch overflows ITK's buffer (found by fuzz_image, magic "n+3").
+  if (order && h[344] == 'n') {
+    const int datatype = get<std::int16_t>(h.data() + 70, *order), bitpix = get<std::int16_t>(h.data() + 72, *order);
+    static constexpr std::pair<int, int> kBits[] = {{2, 8},      {4, 16},     {8, 32},    {16, 32},   {32, 64},
+                                                    {64, 64},    {128, 24},   {256, 8},   {512, 16},  {768, 32},
+                                                    {1024, 64},  {1280, 64},  {1536, 128}, {1792, 128}, {2048, 256},
+                                                    {2304, 32}};
+    for (const auto& [type, bits] : kBits)
+      if (type == datatype && bits != bitpix)
+        throw Failure(fmt::format("corrupt NIfTI header: bitpix {} does not match datatype {} ({} bits)", bitpix,
+                                  datatype, bits));
+  }
   for (const bool sw : {false, true}) {
     const auto hsize = get<std::int32_t>(h.data(), sw);
     if (hsize == static_cast<std::int32_t>(kHeader2Size) && got >= static_cast<int>(kHeader2Size) &&
