@@ -436,6 +436,17 @@ void tiff_precheck(const std::string& path) {
       // overflow, found by fuzz_image).
       if (tag == 306 && (get<std::uint16_t>(entry + 2, swap) != 2 || get<std::uint32_t>(entry + 4, swap) < 20))
         throw Failure(fmt::format("corrupt TIFF: page {} has a DateTime tag that is not 20 characters", page));
+      // ITK 5.2 strlen()s every ASCII tag, and libtiff keeps those of unknown
+      // tags as they are: one without a NUL is read past (found by fuzz_image).
+      if (get<std::uint16_t>(entry + 2, swap) == 2) {
+        const auto count = get<std::uint32_t>(entry + 4, swap);
+        std::vector<unsigned char> text(count);
+        if (count <= 4) std::memcpy(text.data(), entry + 8, count);
+        else if (count > fsize || !read_at(get<std::uint32_t>(entry + 8, swap), text.data(), count))
+          throw Failure(fmt::format("file is truncated: TIFF page {} has a text tag beyond the end of the file", page));
+        if (count == 0 || std::find(text.begin(), text.end(), 0) == text.end())
+          throw Failure(fmt::format("corrupt TIFF: page {} has a text tag ({}) that is not NUL-terminated", page, tag));
+      }
       if (tag == 273 || tag == 324) offsets = tag_values(entry);
       if (tag == 279 || tag == 325) counts = tag_values(entry);
     }
