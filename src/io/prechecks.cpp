@@ -25,6 +25,7 @@
 #include <bit>
 #include <cctype>
 #include <cerrno>
+#include <cmath>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
@@ -41,7 +42,7 @@
 namespace hord::io {
 namespace {
 
-constexpr std::size_t kHeaderSize = 348;
+constexpr std::size_t kHeaderSize = 348, kHeader2Size = 540;  // NIfTI-1, NIfTI-2
 
 template <class T>
 T get(const unsigned char* p, bool swap) {
@@ -66,10 +67,53 @@ void nifti_precheck(const std::string& path, bool gzip, std::int64_t max_voxels)
   GzFile in;
   in.f = gzopen(path.c_str(), "rb");
   if (!in.f) throw Failure(std::string("cannot open: ") + std::strerror(errno));
-  gzbuffer(in.f, 1 << 17);  // only allowed before the first read
-  std::array<unsigned char, kHeaderSize> h{};
+  {  // only allowed before the first read; small files need no large buffer
+    std::error_code ec;
+    const auto size = std::filesystem::file_size(path, ec);
+    gzbuffer(in.f, static_cast<unsigned>(ec ? 1 << 17 : std::clamp<std::uintmax_t>(size, 1 << 12, 1 << 17)));
+  }
+  std::array<unsigned char, kHeader2Size> h{};  // room for a NIfTI-2 header
   const int got = gzread(in.f, h.data(), static_cast<unsigned>(h.size()));
-  if (got != static_cast<int>(h.size())) return;  // too short for NIfTI: ITK will say so
+  if (got < static_cast<int>(kHeaderSize)) return;  // too short for NIfTI: ITK will say so
+
+  // ITK 5.2 takes the sform apart with vnl_svd, which abort()s the process on
+  // a non-finite matrix (found by fuzz_image, also with NIfTI-2 magic in a
+  // NIfTI-1 header): refuse one before ITK sees it, whatever the magic says.
+  // The byte order is niftilib's (need_nhdr_swap): dim[0] in 1..7, else the
+  // header size; niftilib does not insist on the size being 348.
+  const auto d0 = get<std::int16_t>(h.data() + 40, false), d0s = get<std::int16_t>(h.data() + 40, true);
+  std::optional<bool> order;
+  if (d0 >= 1 && d0 <= 7) order = false;
+  else if (d0s >= 1 && d0s <= 7) order = true;
+  else if (d0 == 0 && get<std::int32_t>(h.data(), false) == static_cast<std::int32_t>(kHeaderSize)) order = false;
+  else if (d0 == 0 && get<std::int32_t>(h.data(), true) == static_cast<std::int32_t>(kHeaderSize)) order = true;
+  if (order && h[344] == 'n' && get<std::int16_t>(h.data() + 254, *order) > 0)
+    for (int k = 0; k < 12; ++k)
+      if (!std::isfinite(get<float>(h.data() + 280 + 4 * k, *order)))
+        throw Failure("corrupt NIfTI header: the sform (srow_x, srow_y, srow_z) has non-finite entries");
+  // niftilib sizes its read by bitpix, ITK its copy by the datatype: a
+  // mismatch overflows ITK's buffer (found by fuzz_image, magic "n+3").
+  if (order && h[344] == 'n') {
+    const int datatype = get<std::int16_t>(h.data() + 70, *order), bitpix = get<std::int16_t>(h.data() + 72, *order);
+    static constexpr std::pair<int, int> kBits[] = {{2, 8},      {4, 16},     {8, 32},    {16, 32},   {32, 64},
+                                                    {64, 64},    {128, 24},   {256, 8},   {512, 16},  {768, 32},
+                                                    {1024, 64},  {1280, 64},  {1536, 128}, {1792, 128}, {2048, 256},
+                                                    {2304, 32}};
+    for (const auto& [type, bits] : kBits)
+      if (type == datatype && bits != bitpix)
+        throw Failure(fmt::format("corrupt NIfTI header: bitpix {} does not match datatype {} ({} bits)", bitpix,
+                                  datatype, bits));
+  }
+  for (const bool sw : {false, true}) {
+    const auto hsize = get<std::int32_t>(h.data(), sw);
+    if (hsize == static_cast<std::int32_t>(kHeader2Size) && got >= static_cast<int>(kHeader2Size) &&
+        get<std::int32_t>(h.data() + 348, sw) > 0) {  // NIfTI-2: sform_code, then double srow_x/y/z at 400
+      for (int k = 0; k < 12; ++k)
+        if (!std::isfinite(get<double>(h.data() + 400 + 8 * k, sw)))
+          throw Failure("corrupt NIfTI-2 header: the sform (srow_x, srow_y, srow_z) has non-finite entries");
+    }
+  }
+
   const auto size_le = get<std::int32_t>(h.data(), false);
   const bool swap = size_le != static_cast<std::int32_t>(kHeaderSize);
   if (swap && get<std::int32_t>(h.data(), true) != static_cast<std::int32_t>(kHeaderSize)) return;
@@ -99,8 +143,8 @@ void nifti_precheck(const std::string& path, bool gzip, std::int64_t max_voxels)
     return;
   }
   // Decompress (and discard) up to the end of the voxel data.
-  std::uintmax_t have = kHeaderSize;
-  std::vector<unsigned char> buf(std::size_t(1) << 18);
+  std::uintmax_t have = static_cast<std::uintmax_t>(got);  // what the header read consumed
+  std::vector<unsigned char> buf(static_cast<std::size_t>(std::min<std::uintmax_t>(std::uintmax_t(1) << 18, needed - have)));
   while (have < needed) {
     const auto want = static_cast<unsigned>(std::min<std::uintmax_t>(buf.size(), needed - have));
     const int r = gzread(in.f, buf.data(), want);
@@ -147,6 +191,9 @@ std::uintmax_t met_size(std::string type) {
   return 0;
 }
 
+// The text up to the first NUL, as C code sees it.
+std::string c_string(const std::string& s) { return s.substr(0, s.find('\0')); }
+
 std::uintmax_t size_or_zero(const std::string& path) {
   std::error_code ec;
   const auto n = std::filesystem::file_size(path, ec);
@@ -155,9 +202,73 @@ std::uintmax_t size_or_zero(const std::string& path) {
 
 }  // namespace
 
-void metaimage_precheck(const std::string& path, std::int64_t max_voxels) {
+std::uintmax_t data_capacity(std::uintmax_t file_bytes, bool compressed) {
+  constexpr std::uintmax_t kSlack = 65536;
+  const std::uintmax_t ratio = compressed ? 1100 : 1;
+  if (file_bytes > (std::numeric_limits<std::uintmax_t>::max() - kSlack) / ratio)
+    return std::numeric_limits<std::uintmax_t>::max();
+  return file_bytes * ratio + kSlack;
+}
+
+std::uintmax_t named_data_file_size(const std::string& header_path, const std::string& name) {
+  const std::filesystem::path file = std::filesystem::path(header_path).parent_path() / name;
+  std::error_code ec;
+  const auto st = std::filesystem::status(file, ec);
+  if (!std::filesystem::exists(st))
+    throw Failure(fmt::format("data file '{}' named by the header does not exist", file.string()));
+  if (!std::filesystem::is_regular_file(st))
+    throw Failure(fmt::format("data file '{}' named by the header is not a regular file", file.string()));
+  return size_or_zero(file.string());
+}
+
+namespace {
+
+// Inflates (and discards) `length` bytes of compressed voxel data at `offset`
+// the way MetaIO does (zlib or gzip header) until `bytes` come out: MetaIO 5.2
+// loops forever on a stream that is corrupt or ends early (found by fuzz_image).
+void check_inflates(const std::string& file, std::uintmax_t offset, std::uintmax_t length, std::uintmax_t bytes,
+                    const std::string& where) {
+  std::ifstream in(file, std::ios::binary);
+  in.seekg(static_cast<std::streamoff>(offset));
+  z_stream z{};
+  if (inflateInit2(&z, 15 + 32) != Z_OK) throw Failure("zlib: cannot initialise");
+  std::vector<unsigned char> ibuf(std::size_t(1) << 16), obuf(std::size_t(1) << 16);
+  std::uintmax_t left = length, produced = 0;
+  bool corrupt = false;
+  while (produced < bytes) {
+    if (z.avail_in == 0 && left > 0) {
+      const auto n = static_cast<std::streamsize>(std::min<std::uintmax_t>(left, ibuf.size()));
+      in.read(reinterpret_cast<char*>(ibuf.data()), n);
+      const auto got = static_cast<std::uintmax_t>(in.gcount());
+      if (got == 0) break;
+      left -= got;
+      z.next_in = ibuf.data();
+      z.avail_in = static_cast<uInt>(got);
+    }
+    z.next_out = obuf.data();
+    z.avail_out = static_cast<uInt>(obuf.size());
+    const uInt in_before = z.avail_in;
+    const int rc = inflate(&z, Z_NO_FLUSH);
+    const uInt out_made = static_cast<uInt>(obuf.size()) - z.avail_out;
+    produced += out_made;
+    if (rc == Z_STREAM_END) break;
+    if (rc != Z_OK && rc != Z_BUF_ERROR) {
+      corrupt = true;
+      break;
+    }
+    if (out_made == 0 && z.avail_in == in_before && (z.avail_in > 0 || left == 0)) break;  // no progress
+  }
+  inflateEnd(&z);
+  if (produced < bytes)
+    throw Failure(fmt::format("{} compressed voxel data: {} bytes decompress from {}, the image needs {}",
+                              corrupt ? "corrupt" : "truncated", produced, where, bytes));
+}
+
+}  // namespace
+
+std::optional<std::uintmax_t> metaimage_precheck(const std::string& path, std::int64_t max_voxels) {
   std::ifstream in(path, std::ios::binary);
-  if (!in) return;
+  if (!in) return std::nullopt;
   std::string header(64 * 1024, '\0');
   in.read(header.data(), static_cast<std::streamsize>(header.size()));
   header.resize(static_cast<std::size_t>(in.gcount()));
@@ -169,21 +280,39 @@ void metaimage_precheck(const std::string& path, std::int64_t max_voxels) {
   std::intmax_t header_size = 0;
   std::string data_file;
   std::size_t pos = 0, data_at = 0;
+  // The whole file is in `header` when it is shorter: then its last line counts
+  // even without a newline (MetaIO reads it so, e.g. an ElementDataFile name).
+  const bool whole = header.size() < 64 * 1024;
   while (pos < header.size()) {
-    const auto nl = header.find('\n', pos);
-    if (nl == std::string::npos) return;  // no complete ElementDataFile line: ITK's problem
+    auto nl = header.find('\n', pos);
+    if (nl == std::string::npos) {
+      if (!whole) return std::nullopt;  // a header beyond 64 kB: ITK's problem
+      nl = header.size();
+    }
     const std::string line = header.substr(pos, nl - pos);
     pos = nl + 1;
     const auto eq = line.find('=');
+    // MetaIO copies a field name into a 255-byte buffer unchecked: a longer
+    // one overflows it (glibc aborts; found by fuzz_image).
+    if ((eq == std::string::npos ? line.size() : eq) >= 255)
+      throw Failure("corrupt MetaImage header: a line or field name longer than 254 characters");
     if (eq == std::string::npos) continue;
-    const std::string key = lower(strip(line.substr(0, eq)));
-    const std::string val = strip(line.substr(eq + 1));
+    // MetaIO compares names and copies values as C strings: a NUL ends them
+    // ("ElementDataFile\0\0...NDims = 3%..." is an ElementDataFile; found by fuzz_image).
+    const std::string key = lower(strip(c_string(line.substr(0, eq))));
+    const std::string val = strip(c_string(line.substr(eq + 1)));
     std::istringstream vs(val);
-    if (key == "dimsize") {
+    if (key == "ndims" || key == "elementnumberofchannels") {
+      // MetaIO reads NDims values for several fields: a huge NDims makes it
+      // loop (nearly) forever (found by fuzz_image). It allows at most 10.
+      long long n = 0;
+      if (!(vs >> n) || n < 1 || n > (key == "ndims" ? 10 : 1024))
+        throw Failure(fmt::format("corrupt MetaImage header: {} = {}", key == "ndims" ? "NDims" : "ElementNumberOfChannels",
+                                  val.substr(0, 40)));
+      if (key == "elementnumberofchannels") channels = static_cast<std::uintmax_t>(n);
+    } else if (key == "dimsize") {
       dims.clear();
       for (std::uintmax_t d; vs >> d;) dims.push_back(d);
-    } else if (key == "elementnumberofchannels") {
-      vs >> channels;
     } else if (key == "elementtype") {
       value_size = met_size(val);
     } else if (key == "binarydata") {
@@ -201,39 +330,51 @@ void metaimage_precheck(const std::string& path, std::int64_t max_voxels) {
       break;
     }
   }
-  if (data_file.empty() || dims.empty() || value_size == 0 || channels == 0 || !binary) return;
-  std::vector<std::int64_t> sdims;
-  for (auto d : dims) {
-    if (d > static_cast<std::uintmax_t>(std::numeric_limits<std::int64_t>::max())) return;
-    sdims.push_back(static_cast<std::int64_t>(d));
-  }
-  const auto voxels = static_cast<std::uintmax_t>(checked_voxel_count(sdims, max_voxels));
-  if (voxels > std::numeric_limits<std::uintmax_t>::max() / (value_size * channels)) return;
-  const std::uintmax_t bytes = voxels * value_size * channels;
+  if (data_file.empty()) return std::nullopt;
+  const bool local = lower(data_file) == "local";
+  std::optional<std::uintmax_t> capacity;  // of a detached data file
   std::uintmax_t available = 0;
   std::string where = "the file";
-  if (lower(data_file) == "local") {
+  if (local) {
     const auto fsize = size_or_zero(path);
     available = fsize > data_at ? fsize - data_at : 0;
   } else {
+    // Several files (LIST, or a printf pattern with a range) would need each
+    // checked; label images come in one, so these are refused.
     if (lower(data_file) == "list" || data_file.find('%') != std::string::npos ||
-        data_file.find(' ') != std::string::npos || header_size < 0)
-      return;  // slices in several files, or data at the end: let ITK handle it
-    const std::filesystem::path raw = std::filesystem::path(path).parent_path() / data_file;
-    if (!std::filesystem::exists(raw))
-      throw Failure(fmt::format("data file '{}' named by the header does not exist", raw.string()));
-    const auto fsize = size_or_zero(raw.string());
-    available = fsize > static_cast<std::uintmax_t>(header_size) ? fsize - static_cast<std::uintmax_t>(header_size) : 0;
-    where = "'" + raw.string() + "'";
+        data_file.find(' ') != std::string::npos)
+      throw Failure("MetaImage data split over several files (ElementDataFile = LIST or a pattern) is not "
+                    "supported; write the image as one file");
+    const auto fsize = named_data_file_size(path, data_file);
+    // HeaderSize -1: the data is the end of the file.
+    const auto skip = header_size > 0 ? static_cast<std::uintmax_t>(header_size) : 0;
+    available = fsize > skip ? fsize - skip : 0;
+    capacity = data_capacity(available, compressed || !binary);
+    where = "'" + (std::filesystem::path(path).parent_path() / data_file).string() + "'";
   }
+  if (dims.empty() || value_size == 0 || channels == 0 || !binary) return capacity;
+  std::vector<std::int64_t> sdims;
+  for (auto d : dims) {
+    if (d > static_cast<std::uintmax_t>(std::numeric_limits<std::int64_t>::max()))
+      throw Failure(fmt::format("image size {} is absurd", d));
+    sdims.push_back(static_cast<std::int64_t>(d));
+  }
+  const auto voxels = static_cast<std::uintmax_t>(checked_voxel_count(sdims, max_voxels));
+  if (voxels > std::numeric_limits<std::uintmax_t>::max() / (value_size * channels))
+    throw Failure(fmt::format("image of {} voxels is too large for memory", dims_string(sdims)));
+  const std::uintmax_t bytes = voxels * value_size * channels;
   if (compressed) {
     if (compressed_size && available < *compressed_size)
       throw Failure(fmt::format("file is truncated: the header promises {} bytes of compressed data but {} has {}",
                                 *compressed_size, where, available));
+    const std::string file = local ? path : (std::filesystem::path(path).parent_path() / data_file).string();
+    const std::uintmax_t offset = local ? data_at : (header_size > 0 ? static_cast<std::uintmax_t>(header_size) : 0);
+    check_inflates(file, offset, compressed_size ? *compressed_size : available, bytes, where);
   } else if (available < bytes) {
     throw Failure(fmt::format("file is truncated: {} voxels need {} bytes of data but {} has {}",
                               dims_string(sdims), bytes, where, available));
   }
+  return capacity;
 }
 
 // ------------------------------------------------------------------ TIFF --
@@ -290,6 +431,22 @@ void tiff_precheck(const std::string& path) {
     for (std::size_t e = 0; e < n; ++e) {
       const unsigned char* entry = entries.data() + 12 * e;
       const auto tag = get<std::uint16_t>(entry, swap);
+      // DateTime is 20 ASCII bytes by the standard; libtiff keeps a shorter
+      // one as it is, and ITK 5.2 then copies 20 bytes out of it (a heap
+      // overflow, found by fuzz_image).
+      if (tag == 306 && (get<std::uint16_t>(entry + 2, swap) != 2 || get<std::uint32_t>(entry + 4, swap) < 20))
+        throw Failure(fmt::format("corrupt TIFF: page {} has a DateTime tag that is not 20 characters", page));
+      // ITK 5.2 strlen()s every ASCII tag, and libtiff keeps those of unknown
+      // tags as they are: one without a NUL is read past (found by fuzz_image).
+      if (get<std::uint16_t>(entry + 2, swap) == 2) {
+        const auto count = get<std::uint32_t>(entry + 4, swap);
+        std::vector<unsigned char> text(count);
+        if (count <= 4) std::memcpy(text.data(), entry + 8, count);
+        else if (count > fsize || !read_at(get<std::uint32_t>(entry + 8, swap), text.data(), count))
+          throw Failure(fmt::format("file is truncated: TIFF page {} has a text tag beyond the end of the file", page));
+        if (count == 0 || std::find(text.begin(), text.end(), 0) == text.end())
+          throw Failure(fmt::format("corrupt TIFF: page {} has a text tag ({}) that is not NUL-terminated", page, tag));
+      }
       if (tag == 273 || tag == 324) offsets = tag_values(entry);
       if (tag == 279 || tag == 325) counts = tag_values(entry);
     }
@@ -388,23 +545,28 @@ void png_precheck(const std::string& path) {
 
 // ------------------------------------------------------------------ NRRD --
 
-void nrrd_precheck(const std::string& path, std::int64_t max_voxels) {
+std::optional<std::uintmax_t> nrrd_precheck(const std::string& path, std::int64_t max_voxels) {
   std::ifstream in(path, std::ios::binary);
-  if (!in) return;
+  if (!in) return std::nullopt;
   std::string header(64 * 1024, '\0');
   in.read(header.data(), static_cast<std::streamsize>(header.size()));
   header.resize(static_cast<std::size_t>(in.gcount()));
-  if (header.rfind("NRRD000", 0) != 0) return;
+  if (header.rfind("NRRD000", 0) != 0) return std::nullopt;
 
   std::vector<std::int64_t> dims;
   std::uintmax_t value_size = 0;
   std::string encoding;
   bool detached = false, skips = false;
+  std::string data_file;
   std::size_t pos = header.find('\n');
   std::size_t data_at = 0;
+  const bool whole = header.size() < 64 * 1024;  // then the last line counts without a newline
   while (pos != std::string::npos && pos + 1 < header.size()) {
-    const auto nl = header.find('\n', pos + 1);
-    if (nl == std::string::npos) return;
+    auto nl = header.find('\n', pos + 1);
+    if (nl == std::string::npos) {
+      if (!whole) return std::nullopt;
+      nl = header.size();
+    }
     std::string line = header.substr(pos + 1, nl - pos - 1);
     pos = nl;
     if (!line.empty() && line.back() == '\r') line.pop_back();
@@ -415,8 +577,8 @@ void nrrd_precheck(const std::string& path, std::int64_t max_voxels) {
     if (line[0] == '#') continue;
     const auto colon = line.find(':');
     if (colon == std::string::npos) continue;
-    const std::string key = lower(strip(line.substr(0, colon)));
-    std::string val = strip(line.substr(colon + 1));
+    const std::string key = lower(strip(c_string(line.substr(0, colon))));  // as teem reads it
+    std::string val = strip(c_string(line.substr(colon + 1)));
     if (!val.empty() && val[0] == '=') continue;  // "key:=value" pairs
     std::istringstream vs(val);
     if (key == "sizes") {
@@ -437,13 +599,22 @@ void nrrd_precheck(const std::string& path, std::int64_t max_voxels) {
       encoding = lower(val);
     } else if (key == "data file" || key == "datafile") {
       detached = true;
+      data_file = val;
     } else if (key == "line skip" || key == "lineskip" || key == "byte skip" || key == "byteskip") {
       skips = true;
     }
   }
-  if (data_at == 0 || dims.empty() || detached || skips || value_size == 0) return;
+  std::optional<std::uintmax_t> capacity;
+  if (detached) {
+    if (lower(data_file) == "list" || data_file.find(' ') != std::string::npos ||
+        data_file.find('%') != std::string::npos)
+      throw Failure("NRRD data split over several files (data file: LIST or a pattern) is not supported; write "
+                    "the image as one file");
+    capacity = data_capacity(named_data_file_size(path, data_file), encoding != "raw");
+  }
+  if (data_at == 0 || dims.empty() || detached || skips || value_size == 0) return capacity;
   const auto voxels = static_cast<std::uintmax_t>(checked_voxel_count(dims, max_voxels));
-  if (voxels > std::numeric_limits<std::uintmax_t>::max() / value_size) return;
+  if (voxels > std::numeric_limits<std::uintmax_t>::max() / value_size) return capacity;
   const std::uintmax_t bytes = voxels * value_size;
   const std::uintmax_t fsize = size_or_zero(path);
   const std::uintmax_t have = fsize > data_at ? fsize - data_at : 0;
@@ -453,6 +624,7 @@ void nrrd_precheck(const std::string& path, std::int64_t max_voxels) {
   if ((encoding == "gzip" || encoding == "gz") && bytes > have * kDeflateMaxRatio + 1024)
     throw Failure(fmt::format("file is truncated: {} voxels need {} bytes of data, more than its {} compressed "
                               "bytes can hold", dims_string(dims), bytes, have));
+  return capacity;
 }
 
 }  // namespace hord::io

@@ -12,6 +12,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <deque>
 #include <optional>
 #include <utility>
 
@@ -81,7 +82,7 @@ struct ArrayInfo {
 struct PieceInfo {
   std::uint64_t num_points = 0, num_cells = 0;
   std::optional<ArrayInfo> points, connectivity, offsets, types;
-  std::vector<ArrayInfo> cell_arrays;
+  std::deque<ArrayInfo> cell_arrays;  // deques: the scanner keeps a pointer to the open one
 };
 
 struct VtuFile {
@@ -92,7 +93,7 @@ struct VtuFile {
   bool have_appended = false;
   bool appended_base64 = false;
   std::size_t appended_base = 0;  // first byte after '_'
-  std::vector<PieceInfo> pieces;
+  std::deque<PieceInfo> pieces;  // (a crafted file may open pieces and arrays inside it; found by fuzz_vtu)
 };
 
 std::uint64_t parse_u64(const std::string& s, const char* what) {
@@ -675,14 +676,16 @@ RawMesh read_vtu(std::string_view text, const MeshReadOptions& options) {
   }
   raw.label_source = label_name.empty() ? "none (all cells label 1)" : label_name;
 
-  std::size_t total_points = 0, total_cells = 0;
+  // A point takes at least 3 bytes in any encoding, a cell at least 2. Each
+  // count is checked before it is added, so the sums cannot wrap around.
+  const std::uint64_t room = text.size() * (f.zlib ? kMaxZlibRatio : 1);
+  std::uint64_t total_points = 0, total_cells = 0;
   for (const auto& piece : f.pieces) {
+    check_count(piece.num_points, 3, room - std::min(room, total_points * 3), "NumberOfPoints");
+    check_count(piece.num_cells, 2, room - std::min(room, total_cells * 2), "NumberOfCells");
     total_points += piece.num_points;
     total_cells += piece.num_cells;
   }
-  // A point takes at least 3 bytes in any encoding, a cell at least 2.
-  check_count(total_points, 3, text.size() * (f.zlib ? kMaxZlibRatio : 1), "NumberOfPoints");
-  check_count(total_cells, 2, text.size() * (f.zlib ? kMaxZlibRatio : 1), "NumberOfCells");
 
   for (std::size_t pi = 0; pi < f.pieces.size(); ++pi) {
     const PieceInfo& piece = f.pieces[pi];
