@@ -55,6 +55,11 @@ struct MeshResultOf {
   } decimation;
   std::vector<std::pair<std::int32_t, std::int64_t>> cells_per_material;
   std::vector<std::pair<std::string, double>> seconds;
+  std::vector<std::pair<std::string, double>> seconds_refine;  // refinement by step (analysis, surface, fidelity, verify, ...)
+  struct DecimationCost {
+    std::vector<std::pair<std::string, double>> seconds, by_outcome, by_step;
+    std::int64_t bytes = 0;
+  } decimation_cost;
   std::optional<CheckReport> verification;  // with verify
   std::int64_t peak_rss_kb = 0;
   std::vector<std::pair<std::string, std::int64_t>> peak_rss_kb_after;  // peak memory so far, after each stage

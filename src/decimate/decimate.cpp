@@ -20,6 +20,7 @@
 #include <x86intrin.h>
 
 #include <algorithm>
+#include <chrono>
 #include <cstdio>
 #include <cstdlib>
 #include <queue>
@@ -263,8 +264,11 @@ struct Decimator {
       if (deferred[static_cast<std::size_t>(v)]) tried[static_cast<std::size_t>(v)] = 0;
   }
 
+  static double wall() { return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count(); }
+
   void run() {
     FaceScratch scratch;
+    const double w0 = wall();
     const std::uint64_t c0 = __rdtsc();
     fidelity.setup(s, *in.ref, opt.h_im, opt.h_mi, opt.background, scratch);
     const std::uint64_t c1 = __rdtsc();
@@ -336,6 +340,31 @@ struct Decimator {
       if (whole) break;
     }
     const std::uint64_t c4 = __rdtsc();
+    const double w4 = wall();
+    // Time-stamp counter ticks per second, to turn the per-attempt counts into seconds.
+    const double tsc = static_cast<double>(c4 - c0) / std::max(1e-9, w4 - w0);
+    auto sec = [&](std::uint64_t c) { return static_cast<double>(c) / tsc; };
+    st.seconds = {{"setup_fidelity", sec(c1 - c0)}, {"setup_leaves", sec(c2 - c1)}, {"setup_outer", sec(c3 - c2)},
+                  {"collapses", sec(c4 - c3)}};
+    st.bytes = static_cast<std::int64_t>(s.pts.size() * (sizeof(L3) + sizeof(Vec<3>) + 4 + 1 + 8 + 8 + 1) +
+                                         s.tets.size() * (sizeof(s.tets[0]) + 4 + 1) + s.inc.bytes() + fidelity.bytes() +
+                                         leaves.bytes());
+    {
+      static const char* outcome[] = {"accepted", "rejected_quality", "rejected_stratum", "rejected_link", "rejected_embedding",
+                                      "rejected_mesh_to_image", "rejected_image_to_mesh", "rejected_manifold", "deferred"};
+      static const char* step[] = {"quality", "stratum", "star_b", "tet_link", "boundary_links", "mesh_to_image",
+                                   "image_to_mesh", "single_manifold", "no_fold", "outer_clash", "commit"};
+      for (int k = 0; k < kOutcomes; ++k) {
+        std::uint64_t cy = 0;
+        workers.combine_each([&](const Worker& x) { cy += x.cycles[static_cast<std::size_t>(k)]; });
+        st.seconds_by_outcome.emplace_back(outcome[k], sec(cy));
+      }
+      for (int k = 0; k < 11; ++k) {
+        std::uint64_t cy = 0;
+        workers.combine_each([&](const Worker& x) { cy += x.step[static_cast<std::size_t>(k)]; });
+        st.seconds_by_step.emplace_back(step[k], sec(cy));
+      }
+    }
     st.attempts = 0;
     for (int k = 0; k < kOutcomes; ++k)
       if (k != kDeferred) st.attempts += total(k);

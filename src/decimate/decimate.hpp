@@ -42,6 +42,11 @@ struct Stats {
   std::int64_t rejected_stratum = 0, rejected_link = 0, rejected_quality = 0, rejected_mesh_to_image = 0,
                rejected_image_to_mesh = 0, rejected_manifold = 0, rejected_embedding = 0;
   int passes = 0;
+  // Where the time went (the cost model of docs/design.md): setup steps, the
+  // collapse loop, and within it the attempts by outcome ("accepted",
+  // "rejected_quality", ...), and the time in each step of every attempt that reached it (thread time: summed over threads).
+  std::vector<std::pair<std::string, double>> seconds, seconds_by_outcome, seconds_by_step;
+  std::int64_t bytes = 0;  // held by the decimation's structures at the end of setup
 };
 
 struct Input {

@@ -16,6 +16,38 @@ namespace {
 geom::I3 i3(const L3& p) { return {p[0], p[1], p[2]}; }
 }  // namespace
 
+namespace {
+// Sign of orient3d on lattice points: in int64 when the differences are
+// below 2^19 (every product below 2^60), else exactly in 128 bits.
+int orient_sign(const L3& a, const L3& b, const L3& c, const L3& d) {
+  std::int64_t u[3], v[3], w[3];
+  bool small = true;
+  for (int k = 0; k < 3; ++k) {
+    u[k] = b[k] - a[k], v[k] = c[k] - a[k], w[k] = d[k] - a[k];
+    small &= std::abs(u[k]) < (1 << 19) && std::abs(v[k]) < (1 << 19) && std::abs(w[k]) < (1 << 19);
+  }
+  if (!small) return geom::orient3d(i3(a), i3(b), i3(c), i3(d));
+  const std::int64_t det = u[0] * (v[1] * w[2] - v[2] * w[1]) - u[1] * (v[0] * w[2] - v[2] * w[0]) + u[2] * (v[0] * w[1] - v[1] * w[0]);
+  return (det > 0) - (det < 0);
+}
+
+// Do the vertices of o other than `shared` lie strictly on one side of t's
+// plane? Then o meets t at most in the shared vertex.
+bool strictly_one_side(const State& s, const TriKey& t, const TriKey& o, std::int32_t shared) {
+  const auto& A = s.pts[static_cast<std::size_t>(t.a)];
+  const auto& B = s.pts[static_cast<std::size_t>(t.b)];
+  const auto& C = s.pts[static_cast<std::size_t>(t.c)];
+  int side = 0;
+  for (auto v : {o.a, o.b, o.c}) {
+    if (v == shared) continue;
+    const int sg = orient_sign(A, B, C, s.pts[static_cast<std::size_t>(v)]);
+    if (sg == 0 || (side != 0 && sg != side)) return false;
+    side = sg;
+  }
+  return true;
+}
+}  // namespace
+
 template <class F>
 void OuterBoundary::for_cells(const State& s, const TriKey& t, F&& f) const {
   L3 lo = s.pts[static_cast<std::size_t>(t.a)], hi = lo;
@@ -118,12 +150,9 @@ Tri OuterBoundary::clash(const State& s, const TriKey& t, std::int32_t dying, co
         for (auto y : ov)
           if (x == y) ++shared, sv = x;
       if (shared >= 2) continue;  // along an edge: the fold check covers it
-      const Tri live = is_outer(s, o, r);
-      if (live == Tri::no) continue;
-      if (live == Tri::unknown) {
-        out = Tri::unknown;
-        continue;
-      }
+      // Separating planes first (exact, cheap): o's vertices other than the
+      // shared one strictly on one side of t's plane, or t's of o's.
+      if (strictly_one_side(s, t, o, sv) || strictly_one_side(s, o, t, sv)) continue;
       bool meet;
       if (shared == 1) {
         std::array<geom::I3, 3> A, B;
@@ -137,10 +166,14 @@ Tri OuterBoundary::clash(const State& s, const TriKey& t, std::int32_t dying, co
       } else {
         meet = geom::triangles_intersect({P(t.a), P(t.b), P(t.c)}, {P(o.a), P(o.b), P(o.c)});
       }
-      if (meet) {
+      if (!meet) continue;
+      // Only then: is o still on the outer boundary (lists hold stale faces)?
+      const Tri live = is_outer(s, o, r);
+      if (live == Tri::yes) {
         out = Tri::yes;
         return;
       }
+      if (live == Tri::unknown) out = Tri::unknown;
     }
   });
   return out;

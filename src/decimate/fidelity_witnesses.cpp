@@ -84,27 +84,27 @@ bool FidelityWitnesses::certify_entry(const State& s, std::int32_t face, std::ve
   const auto rect = ref_->rect(ref_->faces[static_cast<std::size_t>(face)]);
   const auto centre = BoxPiece<3>::from(rect).centre();
   const double reach = h_im_ + ref_->face_diameter() + 1e-9;
-  sort_unique(cand);
   std::vector<std::pair<double, TriKey>> d;
+  d.reserve(cand.size());
   for (const auto& t : cand) {
     const double x = geom::point_triangle_dist2(centre, s.u[static_cast<std::size_t>(t.a)], s.u[static_cast<std::size_t>(t.b)],
                                                 s.u[static_cast<std::size_t>(t.c)]);
     if (x <= reach * reach) d.emplace_back(x, t);
   }
-  // The kWitnesses nearest (ties by key), in order.
-  auto nearer = [](const auto& x, const auto& y) { return x.first < y.first || (x.first == y.first && x.second < y.second); };
-  if (d.size() > static_cast<std::size_t>(kWitnesses)) {
-    std::nth_element(d.begin(), d.begin() + kWitnesses, d.end(), nearer);
-    d.resize(kWitnesses);
-  }
-  std::sort(d.begin(), d.end(), nearer);
   if (d.empty()) return false;
+  // The nearest (ties by key) usually certifies alone: no sorting then.
+  auto nearer = [](const auto& x, const auto& y) { return x.first < y.first || (x.first == y.first && x.second < y.second); };
   const double limit = detail::certify_limit(h_im_);
-  if (certified_by_one(s, rect, d[0].second, limit)) {
+  const auto best = *std::min_element(d.begin(), d.end(), nearer);
+  if (certified_by_one(s, rect, best.second, limit)) {
     n = 1;
-    out[0] = d[0].second;
+    out[0] = best.second;
     return true;
   }
+  // The kWitnesses nearest distinct ones, in order.
+  std::sort(d.begin(), d.end(), nearer);
+  d.erase(std::unique(d.begin(), d.end(), [](const auto& x, const auto& y) { return x.second == y.second; }), d.end());
+  if (d.size() > static_cast<std::size_t>(kWitnesses)) d.resize(kWitnesses);
   std::vector<TriKey> w;
   for (const auto& [x, t] : d) w.push_back(t);
   std::vector<std::pair<BoxPiece<3>, int>> stack;
@@ -156,7 +156,10 @@ void FidelityWitnesses::setup(const State& s, const detail::FidelityReference<3>
   }
   entries_of_.init(s.pts.size());
   frozen_.assign(s.pts.size(), 0);
-  for (const auto& [l, ids] : faces_of_material) {
+  for (const auto& entry : faces_of_material) {
+    // Named, not structured, bindings: they are captured below (clang < 16).
+    const std::int32_t l = entry.first;
+    const std::vector<std::int32_t>& ids = entry.second;
     auto& tl = tris[l];
     // BVH over this material's triangles to find candidates near each face.
     std::vector<geom::P<3>> lo(tl.size()), hi(tl.size());

@@ -19,73 +19,112 @@ void intersect(const std::vector<T>& a, const std::vector<T>& b, std::vector<T>&
   std::set_intersection(a.begin(), a.end(), b.begin(), b.end(), std::back_inserter(out));
 }
 
-// Link of v in K* = K plus a vertex omega coned over the boundary faces.
-void tet_link(const State& s, const Star& st, std::vector<std::int32_t>& lv, std::vector<Key2>& le,
-              std::vector<Key3>& lf) {
-  lv.clear(), le.clear(), lf.clear();
-  for (auto t : st.tets) {
-    std::int32_t o[3];
-    int k = 0;
-    for (auto w : s.tets[static_cast<std::size_t>(t)])
-      if (w != st.v) o[k++] = w;
-    for (auto w : o) lv.push_back(w);
-    lf.push_back(k3(o[0], o[1], o[2]));
-  }
-  for (const auto& f : st.faces) {
-    le.push_back(k2(f.x, f.y));
-    if (f.l1 == kOutside) {
-      lv.push_back(kOmega);
-      le.push_back(k2(f.x, kOmega));
-      le.push_back(k2(f.y, kOmega));
-      lf.push_back(k3(f.x, f.y, kOmega));
-    }
-  }
-  sort_unique(lv);
-  sort_unique(le);
-  sort_unique(lf);
-}
-
 void remove_ab(std::vector<std::int32_t>& v, std::int32_t a, std::int32_t b) {
   v.erase(std::remove_if(v.begin(), v.end(), [&](std::int32_t x) { return x == a || x == b; }), v.end());
 }
 
+constexpr std::uint32_t kOmegaId = 0xffffffffu;  // omega in edge keys (above every vertex)
+std::uint64_t ekey(std::uint32_t x, std::uint32_t y) {
+  return x < y ? (std::uint64_t(x) << 32) | y : (std::uint64_t(y) << 32) | x;
+}
+
 }  // namespace
 
-// Lk(a) ∩ Lk(b) = Lk(ab) in K*.
+// Lk(a) ∩ Lk(b) = Lk(ab) in K* = K plus a vertex omega coned over the
+// boundary faces. Lk(ab) is always contained in both links, so it suffices to
+// count: the common vertices and edges must be exactly as many as Lk(ab)'s,
+// and the links may share no triangle. Lk(b)'s vertices are marked, its edges
+// and triangles sorted once; Lk(a) is scanned against them.
 bool tet_link_ok(const State& s, const Star& a, const Star& b, LinkScratch& w) {
-  tet_link(s, a, w.va, w.ea, w.fa);
-  tet_link(s, b, w.vb, w.eb, w.fb);
-  // Lk(ab): from tetrahedra holding a and b (the other two vertices: an edge,
-  // both vertices), and from boundary faces holding a and b (omega and the third vertex).
-  w.lv.clear(), w.le.clear();
+  const std::size_t n = s.pts.size();
+  if (w.mark.size() != n) w.mark.assign(n, 0), w.epoch = 0;
+  if (++w.epoch == 0) std::fill(w.mark.begin(), w.mark.end(), 0), w.epoch = 1;
+  const std::uint32_t ep = w.epoch;
+  auto marked = [&](std::int32_t x) { return w.mark[static_cast<std::size_t>(x)] == ep; };
+  // Lk(b): vertices (marked), edges, triangles (faces opposite b, and boundary faces with omega).
+  w.eb.clear(), w.fbound.clear(), w.fb3.clear();
+  bool b_boundary = false;
+  for (auto t : b.tets) {
+    std::array<std::int32_t, 3> o{};
+    int k = 0;
+    for (auto x : s.tets[static_cast<std::size_t>(t)])
+      if (x != b.v) o[static_cast<std::size_t>(k++)] = x, w.mark[static_cast<std::size_t>(x)] = ep;
+    std::sort(o.begin(), o.end());
+    w.fb3.push_back(o);
+  }
+  for (const auto& f : b.faces) {
+    w.eb.push_back(ekey(static_cast<std::uint32_t>(f.x), static_cast<std::uint32_t>(f.y)));
+    if (f.l1 == kOutside) {
+      b_boundary = true;
+      w.eb.push_back(ekey(static_cast<std::uint32_t>(f.x), kOmegaId));
+      w.eb.push_back(ekey(static_cast<std::uint32_t>(f.y), kOmegaId));
+      w.fbound.push_back(ekey(static_cast<std::uint32_t>(f.x), static_cast<std::uint32_t>(f.y)));
+    }
+  }
+  std::sort(w.eb.begin(), w.eb.end());
+  w.eb.erase(std::unique(w.eb.begin(), w.eb.end()), w.eb.end());
+  std::sort(w.fb3.begin(), w.fb3.end());
+  std::sort(w.fbound.begin(), w.fbound.end());
+  auto in_eb = [&](std::uint64_t k) { return std::binary_search(w.eb.begin(), w.eb.end(), k); };
+  // Lk(ab): the edge opposite ab in each tetrahedron on ab (one each, all
+  // distinct); (third, omega) for each boundary face on ab.
+  std::size_t ab_edges = 0, ab_thirds = 0;
+  bool ab_boundary = false, a_boundary = false;
+  w.lv.clear();
   for (auto t : a.tets) {
-    const auto& c = s.tets[static_cast<std::size_t>(t)];
     if (!s.has(t, b.v)) continue;
-    const auto o = off_edge(c, a.v, b.v);
-    w.lv.push_back(o[0]);
-    w.lv.push_back(o[1]);
-    w.le.push_back(k2(o[0], o[1]));
+    const auto o = off_edge(s.tets[static_cast<std::size_t>(t)], a.v, b.v);
+    w.lv.push_back(o[0]), w.lv.push_back(o[1]);
+    ++ab_edges;
   }
   for (const auto& f : a.faces)
-    if (f.l1 == kOutside && (f.x == b.v || f.y == b.v)) {
-      const std::int32_t third = f.x == b.v ? f.y : f.x;
-      w.lv.push_back(third);
-      w.lv.push_back(kOmega);
-      w.le.push_back(k2(third, kOmega));
+    if (f.l1 == kOutside) {
+      a_boundary = true;
+      if (f.x == b.v || f.y == b.v) {
+        w.lv.push_back(f.x == b.v ? f.y : f.x);
+        ab_boundary = true;
+        ++ab_thirds;
+      }
     }
   sort_unique(w.lv);
-  sort_unique(w.le);
-  intersect(w.va, w.vb, w.cv);
-  remove_ab(w.cv, a.v, b.v);
-  if (w.cv != w.lv) return false;
-  intersect(w.ea, w.eb, w.ce);
-  w.ce.erase(std::remove_if(w.ce.begin(), w.ce.end(),
-                            [&](const Key2& e) { return e.first == a.v || e.first == b.v || e.second == a.v || e.second == b.v; }),
-             w.ce.end());
-  if (w.ce != w.le) return false;
-  for (const auto& f : w.fa)
-    if (std::binary_search(w.fb.begin(), w.fb.end(), f) && std::find(f.begin(), f.end(), a.v) == f.end() &&
-        std::find(f.begin(), f.end(), b.v) == f.end())
+  const std::size_t ab_vertices = w.lv.size() + (ab_boundary ? 1 : 0);
+  ab_edges += ab_thirds;
+  // Common vertices of the links (a and b excluded), omega included.
+  w.cv.clear();
+  for (auto t : a.tets)
+    for (auto x : s.tets[static_cast<std::size_t>(t)])
+      if (x != a.v && x != b.v && marked(x)) w.cv.push_back(x);
+  sort_unique(w.cv);
+  if (w.cv.size() + ((a_boundary && b_boundary) ? 1 : 0) != ab_vertices) return false;
+  // Common edges (none through a or b).
+  std::size_t common_edges = 0;
+  w.tmp.clear();  // vertices x with (x, omega) in Lk(a)
+  for (const auto& f : a.faces) {
+    if (f.x != b.v && f.y != b.v && marked(f.x) && marked(f.y) &&
+        in_eb(ekey(static_cast<std::uint32_t>(f.x), static_cast<std::uint32_t>(f.y))))
+      ++common_edges;
+    if (f.l1 == kOutside) w.tmp.push_back(f.x), w.tmp.push_back(f.y);
+  }
+  sort_unique(w.tmp);
+  for (auto x : w.tmp)
+    if (x != b.v && in_eb(ekey(static_cast<std::uint32_t>(x), kOmegaId))) ++common_edges;
+  if (common_edges != ab_edges) return false;
+  // No common triangle: a face opposite a that is also opposite b, or a
+  // boundary face (a, x, y) with (b, x, y) a boundary face too.
+  for (auto t : a.tets) {
+    if (s.has(t, b.v)) continue;
+    std::array<std::int32_t, 3> o{};
+    int k = 0;
+    bool all = true;
+    for (auto x : s.tets[static_cast<std::size_t>(t)])
+      if (x != a.v) o[static_cast<std::size_t>(k++)] = x, all &= marked(x);
+    if (!all) continue;
+    std::sort(o.begin(), o.end());
+    if (std::binary_search(w.fb3.begin(), w.fb3.end(), o)) return false;
+  }
+  for (const auto& f : a.faces)
+    if (f.l1 == kOutside && f.x != b.v && f.y != b.v &&
+        std::binary_search(w.fbound.begin(), w.fbound.end(), ekey(static_cast<std::uint32_t>(f.x), static_cast<std::uint32_t>(f.y))))
       return false;
   return true;
 }
@@ -120,7 +159,7 @@ void surface_link(const Star& st, const std::function<bool(const Face&)>& in, st
 
 bool surface_link_ok(const Star& a, const Star& b, const std::function<bool(const Face&)>& in, LinkScratch& w) {
   surface_link(a, in, w.va, w.ea, w.tmp);
-  surface_link(b, in, w.vb, w.eb, w.tmp);
+  surface_link(b, in, w.vb, w.seb, w.tmp);
   // Lk(ab) in S*: third vertices of S triangles through ab, omega if ab is on S's boundary.
   w.lv.clear();
   int n = 0;
@@ -131,7 +170,7 @@ bool surface_link_ok(const Star& a, const Star& b, const std::function<bool(cons
   intersect(w.va, w.vb, w.cv);
   remove_ab(w.cv, a.v, b.v);
   if (w.cv != w.lv) return false;
-  intersect(w.ea, w.eb, w.ce);
+  intersect(w.ea, w.seb, w.ce);
   for (const auto& e : w.ce)
     if (e.first != a.v && e.first != b.v && e.second != a.v && e.second != b.v) return false;
   return true;
@@ -189,6 +228,16 @@ bool junction_curve_ok(const State& s, const Star& a, const Star& b, const Strat
 }
 
 bool boundary_links_ok(const State& s, const Star& a, const Star& b, const Stratum& sa, LinkScratch& w) {
+  // With two materials around a and none other on any interface face around
+  // b, the pair's interface, A's boundary and B's boundary are the same
+  // complex here: one surface link condition covers the three.
+  bool only_pair = sa.mats.size() == 2;
+  if (only_pair)
+    for (const auto& f : b.faces)
+      if (f.l0 != f.l1 && !((f.l0 == sa.mats[0] && f.l1 == sa.mats[1]) || (f.l0 == sa.mats[1] && f.l1 == sa.mats[0]))) {
+        only_pair = false;
+        break;
+      }
   for (std::size_t i = 0; i < sa.mats.size(); ++i)
     for (std::size_t j = i + 1; j < sa.mats.size(); ++j) {
       const Key2 pr{sa.mats[i], sa.mats[j]};
@@ -197,8 +246,8 @@ bool boundary_links_ok(const State& s, const Star& a, const Star& b, const Strat
   // Each material's region and its whole boundary complex keep their topology too.
   for (auto L : sa.mats) {
     if (L == kOutside) continue;
-    if (!region_link_ok(s, a, b, L, w) ||
-        !surface_link_ok(a, b, [&](const Face& f) { return f.l0 != f.l1 && (f.l0 == L || f.l1 == L); }, w))
+    if (!region_link_ok(s, a, b, L, w)) return false;
+    if (!only_pair && !surface_link_ok(a, b, [&](const Face& f) { return f.l0 != f.l1 && (f.l0 == L || f.l1 == L); }, w))
       return false;
   }
   if (!interfaces_stay_apart(s, a, b)) return false;

@@ -77,6 +77,7 @@ Result<MeshResultOf<D>> mesh_image(const LabelImage<D>& image, const MeshOptions
     const surface::RefineOptions ro = surface::refine_options(opt, iso);
     auto rf = refine_tree(iso, ro);
     out.octree = surface::summarise_tree(rf);
+    out.seconds_refine = rf.stats.seconds;
     out.surface_facets = static_cast<std::int64_t>(surface_size(rf));
     stage_done(out, "refine", t);
     t = now();
@@ -102,6 +103,7 @@ Result<MeshResultOf<D>> mesh_image(const LabelImage<D>& image, const MeshOptions
       out.decimation = {ds.attempts, ds.accepted, ds.rejected_stratum, ds.rejected_link, ds.rejected_quality,
                         ds.rejected_mesh_to_image, ds.rejected_image_to_mesh, ds.rejected_manifold, ds.rejected_embedding, ds.passes,
                         ds.deferred};
+      out.decimation_cost = {ds.seconds, ds.seconds_by_outcome, ds.seconds_by_step, ds.bytes};
       stage_done(out, "decimate", t);
     }
     t = now();
@@ -163,6 +165,14 @@ nlohmann::json to_json(const MeshResultOf<D>& r, const MeshOptions& o) {
   for (const auto& [l, n] : r.cells_per_material) per[std::to_string(l)] = n;
   j[std::string(cells) + "_per_material"] = per;
   for (const auto& [st, t] : r.seconds) j["seconds"][st] = t;
+  for (const auto& [st, t] : r.seconds_refine) j["seconds_refine"][st] = t;
+  if (o.decimate) {
+    const auto& c = r.decimation_cost;
+    for (const auto& [st, t] : c.seconds) j["seconds_decimate"][st] = t;
+    for (const auto& [st, t] : c.by_outcome) j["seconds_decimate"]["by_outcome"][st] = t;
+    for (const auto& [st, t] : c.by_step) j["seconds_decimate"]["by_step"][st] = t;  // every attempt that reached the step
+    j["decimation"]["bytes"] = c.bytes;
+  }
   j["peak_rss_kb"] = r.peak_rss_kb;
   for (const auto& [st, kb] : r.peak_rss_kb_after) j["peak_rss_kb_after"][st] = kb;
   if (r.verification) j["verification"] = to_json(*r.verification);

@@ -6,9 +6,12 @@
 namespace hord::surface {
 
 namespace {
+// Union-find over storage that is reused between calls (the test runs inside
+// the decimation's inner loop: no allocation once warmed up).
 struct UF {
-  std::vector<int> p;
-  explicit UF(std::size_t n) : p(n) {
+  std::vector<int>& p;
+  UF(std::vector<int>& storage, std::size_t n) : p(storage) {
+    p.resize(n);
     for (std::size_t i = 0; i < n; ++i) p[i] = static_cast<int>(i);
   }
   int find(int x) {
@@ -16,6 +19,12 @@ struct UF {
     return x;
   }
   void unite(int a, int b) { p[static_cast<std::size_t>(find(a))] = find(b); }
+};
+struct Scratch {
+  std::vector<std::int64_t> verts;
+  std::vector<std::array<int, 4>> q;
+  std::vector<std::pair<int, int>> edges;
+  std::vector<int> uf, bu, lu, bdeg, nodes;
 };
 }  // namespace
 
@@ -25,19 +34,21 @@ DiskTest disk_test(const std::vector<std::array<std::int64_t, 4>>& quads, const 
     r.why = "empty";
     return r;
   }
-  std::vector<std::int64_t> verts;
-  verts.reserve(quads.size() * 4);
-  for (const auto& q : quads) verts.insert(verts.end(), q.begin(), q.end());
+  thread_local Scratch sc;
+  auto& verts = sc.verts;
+  verts.clear();
+  for (const auto& x : quads) verts.insert(verts.end(), x.begin(), x.end());
   std::sort(verts.begin(), verts.end());
   verts.erase(std::unique(verts.begin(), verts.end()), verts.end());
   auto id = [&](std::int64_t v) { return static_cast<int>(std::lower_bound(verts.begin(), verts.end(), v) - verts.begin()); };
-  std::vector<std::array<int, 4>> q(quads.size());
+  auto& q = sc.q;
+  q.resize(quads.size());
   for (std::size_t i = 0; i < quads.size(); ++i)
     for (int k = 0; k < 4; ++k) q[i][static_cast<std::size_t>(k)] = id(quads[i][static_cast<std::size_t>(k)]);
   // Edges with their degree.
-  std::vector<std::pair<int, int>> edges;
-  edges.reserve(q.size() * 4);
-  UF uf(verts.size());
+  auto& edges = sc.edges;
+  edges.clear();
+  UF uf(sc.uf, verts.size());
   for (const auto& x : q)
     for (int k = 0; k < 4; ++k) {
       int a = x[static_cast<std::size_t>(k)], b = x[static_cast<std::size_t>((k + 1) % 4)];
@@ -51,8 +62,9 @@ DiskTest disk_test(const std::vector<std::array<std::int64_t, 4>>& quads, const 
       return r;
     }
   std::sort(edges.begin(), edges.end());
-  std::vector<int> bdeg(verts.size(), 0);
-  UF bu(verts.size());
+  auto& bdeg = sc.bdeg;
+  bdeg.assign(verts.size(), 0);
+  UF bu(sc.bu, verts.size());
   std::size_t boundary_edges = 0, distinct_edges = 0;
   for (std::size_t i = 0; i < edges.size();) {
     std::size_t j = i + 1;
@@ -82,14 +94,13 @@ DiskTest disk_test(const std::vector<std::array<std::int64_t, 4>>& quads, const 
   struct L {
     int v, x, y;
   };
-  std::vector<L> links;
-  links.reserve(q.size() * 4);
+  thread_local std::vector<L> links;
+  links.clear();
   for (const auto& x : q)
     for (int k = 0; k < 4; ++k)
       links.push_back({x[static_cast<std::size_t>(k)], x[static_cast<std::size_t>((k + 3) % 4)], x[static_cast<std::size_t>((k + 1) % 4)]});
   std::sort(links.begin(), links.end(), [](const L& a, const L& b) { return a.v < b.v; });
-  std::vector<int> nodes;
-  std::vector<int> ldeg;
+  auto& nodes = sc.nodes;
   for (std::size_t i = 0; i < links.size();) {
     std::size_t j = i + 1;
     while (j < links.size() && links[j].v == links[i].v) ++j;
@@ -107,7 +118,7 @@ DiskTest disk_test(const std::vector<std::array<std::int64_t, 4>>& quads, const 
       k = m;
     }
     nodes.erase(std::unique(nodes.begin(), nodes.end()), nodes.end());
-    UF lu(nodes.size());
+    UF lu(sc.lu, nodes.size());
     auto lid = [&](int n) { return static_cast<int>(std::lower_bound(nodes.begin(), nodes.end(), n) - nodes.begin()); };
     for (std::size_t k = i; k < j; ++k) lu.unite(lid(links[k].x), lid(links[k].y));
     for (std::size_t k = 1; k < nodes.size(); ++k)
@@ -160,7 +171,8 @@ DiskTest arc_test(const std::vector<std::array<std::int64_t, 2>>& segs, const st
   std::vector<std::int64_t> verts;
   for (const auto& [v, d] : deg) verts.push_back(v);
   auto id = [&](std::int64_t v) { return static_cast<int>(std::lower_bound(verts.begin(), verts.end(), v) - verts.begin()); };
-  UF uf(verts.size());
+  std::vector<int> storage;
+  UF uf(storage, verts.size());
   for (const auto& s : segs) uf.unite(id(s[0]), id(s[1]));
   int ends = 0;
   for (const auto& [v, d] : deg) {
