@@ -55,7 +55,7 @@ else()
   target_compile_options(hord_asan PUBLIC ${HORD_SAN_FLAGS} PRIVATE -O1)
   target_link_options(hord_asan PUBLIC -fsanitize=address,undefined)
   target_link_libraries(hord_asan PUBLIC TBB::tbb fmt::fmt nlohmann_json::nlohmann_json ${ITK_LIBRARIES}
-                        ZLIB::ZLIB)
+                        ZLIB::ZLIB HDF5::HDF5)
   set(HORD_REPLAY_LIB hord_asan)
 endif()
 
