@@ -17,7 +17,7 @@ namespace {
 struct Args {
   std::string image, mesh, json, plot, label_array, slice, labels, nifti_frame;
   bool three_d = false;
-  std::optional<double> angle, hausdorff, h_im, h_mi;
+  std::optional<double> angle, hausdorff, h_im, h_mi, max_edge;
   double tolerance = 0.01;
   bool mm = false, native = false, resampled = false, quiet = false, no_topology = false, no_fidelity = false;
   int background = 0;
@@ -43,6 +43,7 @@ int run(const LabelImage<D>& full_image, const Mesh<D>& full_mesh, const Args& a
   o.h_im = a.hausdorff ? a.hausdorff : a.h_im;
   o.h_mi = a.hausdorff ? a.hausdorff : a.h_mi;
   o.mm = a.mm;
+  o.max_edge = a.max_edge;
   o.background = a.background;
   o.tolerance = a.tolerance;
   o.native = !a.resampled;  // --native is the default, kept for old scripts
@@ -74,6 +75,7 @@ Register reg([](CLI::App& app, Context& ctx) {
   auto* h = c->add_option("--hausdorff", a->hausdorff, "required bound on both h(I,M) and h(M,I)");
   c->add_option("--h-im", a->h_im, "required bound on h(I,M)")->excludes(h);
   c->add_option("--h-mi", a->h_mi, "required bound on h(M,I)")->excludes(h);
+  c->add_option("--max-edge", a->max_edge, "required bound on the length of every edge")->check(CLI::PositiveNumber);
   c->add_flag("--mm", a->mm, "bounds in world units (default: voxels of the smallest spacing)");
   c->add_option("--tolerance", a->tolerance, "Hausdorff bracket width, voxels")->check(CLI::Range(1e-6, 1.0));
   auto* nat = c->add_flag("--native", a->native, "measure against the native (anisotropic) voxels: the default");

@@ -23,7 +23,7 @@ struct MeshArgs {
   std::string input, output, report, slice, labels, nifti_frame;
   bool three_d = false;
   double angle = 15.0;
-  std::optional<double> hausdorff, h_im, h_mi;
+  std::optional<double> hausdorff, h_im, h_mi, max_edge;
   bool mm = false, no_decimate = false, quiet = false, keep_background = false, no_verify = false, msh_binary = false;
   bool no_facets = false;
   std::optional<double> max_memory_gb;  // refuse above this estimated peak
@@ -131,6 +131,7 @@ int mesh_and_write(const LabelImage<D>& im, const MeshArgs& a, const Prepared& p
   o.background = static_cast<Label>(a.background);
   o.keep_background = a.keep_background;
   o.verify = !a.no_verify;
+  o.max_edge = a.max_edge;
   // Refuse before refinement when the estimated peak does not fit.
   const MemoryEstimate memory = estimate_mesh_memory(im, o);
   if (!a.no_memory_check) {
@@ -163,9 +164,10 @@ int mesh_and_write(const LabelImage<D>& im, const MeshArgs& a, const Prepared& p
   if (o.decimate) {
     const auto& d = r->decimation;
     std::cout << fmt::format("decimation: {} of {} collapses accepted in {} passes (rejected: stratum {}, link {}, quality {}, "
-                             "h(M,I) {}, h(I,M) {}, single manifold {}, embedding {})\n",
+                             "h(M,I) {}, h(I,M) {}, single manifold {}, embedding {}{})\n",
                              d.accepted, d.attempts, d.passes, d.rejected_stratum, d.rejected_link, d.rejected_quality,
-                             d.rejected_mesh_to_image, d.rejected_image_to_mesh, d.rejected_manifold, d.rejected_embedding);
+                             d.rejected_mesh_to_image, d.rejected_image_to_mesh, d.rejected_manifold, d.rejected_embedding,
+                             o.max_edge ? fmt::format(", edge length {}", d.rejected_edge_length) : std::string());
   }
   std::cout << fmt::format("output: {} {}, {} points -> {}\n", r->mesh.cells.size(), cells, r->mesh.points.size(), a.output);
   const nlohmann::json facets = facet_tags_json(r->mesh, wo, a.output);
@@ -190,6 +192,9 @@ int mesh_and_write(const LabelImage<D>& im, const MeshArgs& a, const Prepared& p
     std::cout << fmt::format("fidelity: h(M,I) <= {:.4f}, h(I,M) <= {:.4f} voxels (bounds {:g}, {:g}{})\n",
                              v.fidelity.worst_mesh_to_image.hi, v.fidelity.worst_image_to_mesh.hi, o.h_mi, o.h_im,
                              o.mm ? " mm" : "");
+    if (o.max_edge)
+      std::cout << fmt::format("edges: longest {:.4f} voxels, {:.4g} world units (bound {:g}{})\n", v.edges.max_voxels,
+                               v.edges.max_world, *o.max_edge, o.mm ? " world units" : " voxels");
     std::cout << fmt::format("validity: {}; topology: {}\n", v.validity.valid() ? "valid" : "INVALID",
                              v.topology_mismatches.empty() ? "all invariants match the image" : fmt::format("{} mismatches", v.topology_mismatches.size()));
   }
@@ -235,7 +240,10 @@ Register reg([](CLI::App& app, Context& ctx) {
   auto* h = c->add_option("--hausdorff", args->hausdorff, "two-sided Hausdorff bound, both directions (default 1 voxel)");
   c->add_option("--h-im", args->h_im, "bound on h(image, mesh)")->excludes(h);
   c->add_option("--h-mi", args->h_mi, "bound on h(mesh, image)")->excludes(h);
-  c->add_flag("--mm", args->mm, "distances in world units instead of voxels");
+  c->add_option("--max-edge", args->max_edge,
+                 "no edge longer than this (voxels of the smallest spacing, or world units with --mm; at least 1 voxel)")
+      ->check(CLI::PositiveNumber);
+  c->add_flag("--mm", args->mm, "distances (and --max-edge) in world units instead of voxels");
   c->add_flag("--no-decimate", args->no_decimate, "keep the filled octree mesh");
   c->add_option("--threads", args->threads, "worker threads (0: all cores)");
   c->add_option("--background", args->background, "background label (not meshed)");

@@ -35,9 +35,8 @@ struct CheckOptions {
   bool native = true;
   bool fidelity = true, topology = true;  // allow skipping the costly parts
   std::function<void(const std::string& stage, double fraction)> progress;
-  // Required bound on the length of every edge (voxels, or world units with mm).
-  // NOT YET IMPLEMENTED: the check ignores it for now (the CLI and the Python
-  // module refuse to set it).
+  // Required bound on the length of every edge (voxels of the smallest
+  // spacing, or world units with mm).
   std::optional<double> max_edge;
 };
 
@@ -75,6 +74,15 @@ struct QualityReport {
   std::vector<std::int64_t> histogram;  // 180 bins of 1° over all angles
 };
 
+// Edge lengths over every edge of every cell (background cells included, when
+// the mesh has them).
+struct EdgeReport {
+  std::int64_t edges = 0;               // distinct edges
+  double min_voxels = 0, max_voxels = 0;  // voxels of the smallest spacing
+  double min_world = 0, max_world = 0;
+  std::array<double, 3> longest_from{}, longest_to{};  // world end points of a longest edge
+};
+
 struct DirectedDistance {
   double lo = 0, hi = 0;                // voxels; the true value lies in [lo, hi]
   std::array<double, 3> where{};        // world position of the point realising lo
@@ -100,6 +108,7 @@ struct CheckReport {
   std::string reference;                // what the mesh was measured against
   ValidityReport validity;
   QualityReport quality;
+  EdgeReport edges;
   bool fidelity_measured = false, topology_measured = false;
   FidelityReport fidelity;
   TopologyInvariants image_topology, mesh_topology;

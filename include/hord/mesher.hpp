@@ -33,9 +33,9 @@ struct MeshOptions {
   // parallel: the mesh depends on it, never on the number of threads.
   std::int32_t decimate_block = 32;
   std::function<void(const std::string& stage, double fraction)> progress;
-  // Bound on the length of every output edge (voxels, or world units with mm).
-  // NOT YET IMPLEMENTED: the mesher ignores it for now (the CLI and the Python
-  // module refuse to set it).
+  // Bound on the length of every output edge (voxels of the smallest spacing,
+  // or world units with mm; at least one voxel): octree leaves are at most the
+  // largest power of two within it, and no collapse makes a longer edge.
   std::optional<double> max_edge;
 };
 
@@ -52,6 +52,7 @@ struct MeshResultOf {
                  rejected_mesh_to_image = 0, rejected_image_to_mesh = 0, rejected_manifold = 0, rejected_embedding = 0;
     int passes = 0;
     std::int64_t deferred = 0;  // attempts that reached outside their parallel block, retried later
+    std::int64_t rejected_edge_length = 0;  // would have made an edge longer than max_edge
   } decimation;
   std::vector<std::pair<std::int32_t, std::int64_t>> cells_per_material;
   std::vector<std::pair<std::string, double>> seconds;

@@ -27,7 +27,8 @@ struct OctreeSummary {
   std::int64_t two_material_leaves = 0;
   // Splits by cause, summed over rounds.
   std::int64_t split_materials = 0, split_manifold = 0, split_interface = 0, split_edges = 0, split_faces = 0,
-               split_cycle = 0, split_fidelity = 0, split_balance = 0, split_verification = 0;
+               split_cycle = 0, split_fidelity = 0, split_balance = 0, split_verification = 0,
+               split_size = 0;  // split_size: for the element-size bound (--max-edge)
   int root_level = 0;
   std::array<std::int64_t, 3> root_origin{};  // iso-grid index of the root's first voxel
 };

@@ -190,9 +190,10 @@ def _number(name, value, optional=False):
 
 
 def _max_edge(max_edge):
-    if max_edge is not None:
-        raise NotImplementedError("max_edge: the element-size bound is not implemented yet")
-    return None
+    v = _number("max_edge", max_edge, optional=True)
+    if v is not None and not v > 0:
+        raise ValueError(f"max_edge: must be a positive length, not {max_edge!r}")
+    return v
 
 
 def _progress(progress):
@@ -215,7 +216,8 @@ def mesh(labels, spacing=None, origin=None, direction=None, angle=15, hausdorff=
     hausdorff     two-sided Hausdorff bound (voxels of the smallest spacing, or
                   world units with mm=True); h_im / h_mi set each direction
     decimate      False keeps the filled octree mesh (--no-decimate)
-    max_edge      bound on edge length (--max-edge): not implemented yet
+    max_edge      no edge longer than this (--max-edge; voxels of the smallest
+                  spacing, or world units with mm=True; at least one voxel)
     labels_kept   mesh only these labels (--labels): "3,7,12", "1-40", a list of
                   ints, a range; the others count as background
     threads       worker threads, 0 = all cores
@@ -264,6 +266,7 @@ def check(labels, mesh, spacing=None, origin=None, direction=None, *, angle=None
                   required bounds (none: only measure)
     resampled     measure against the isotropic resampling the octree is built
                   on (--resampled) instead of the native voxels (the default)
+    max_edge      required bound on every edge's length (--max-edge)
     labels_kept   check only these labels (--labels): the others count as
                   background in the image and in the mesh
     force_3d      do not see a one-voxel-thick 3D array as its slice (--3d); by

@@ -191,6 +191,25 @@ def test_label_selection():
         hord.mesh(a, labels_kept="3,x")
 
 
+def test_max_edge():
+    """The element-size bound: every edge within it, in voxels and in mm; the check verifies it."""
+    a = balls(16)
+    free = hord.mesh(a, angle=15, hausdorff=1)
+    assert hord.check(a, free)["edges"]["max_voxels"] > 3
+    m = hord.mesh(a, angle=15, hausdorff=1, max_edge=3)
+    r = hord.check(a, m, angle=15, hausdorff=1, max_edge=3)
+    assert r["passed"] and r["edges"]["max_voxels"] <= 3 + 1e-9
+    assert m.report["verification"]["passed"] and m.report["options"]["max_edge"] == 3
+    assert len(m.cells) > len(free.cells)
+    edges = m.points[m.cells[:, [0, 0, 0, 1, 1, 2]]] - m.points[m.cells[:, [1, 2, 3, 2, 3, 3]]]
+    assert np.linalg.norm(edges, axis=2).max() <= 3 + 1e-9
+    assert not hord.check(a, m, max_edge=2)["passed"]
+    # In world units: spacing 0.5, so 2 mm is 4 voxels.
+    mm = hord.mesh(a, spacing=(0.5, 0.5, 0.5), angle=15, hausdorff=1, max_edge=2, mm=True)
+    assert hord.check(a, mm, max_edge=2, mm=True)["passed"]
+    assert hord.check(a, mm)["edges"]["max_world"] <= 2 + 1e-9
+
+
 def test_progress_and_threads():
     seen = []
     m = hord.mesh(balls(10), threads=1, progress=lambda stage, f: seen.append((stage, f)))
@@ -273,8 +292,10 @@ def test_errors_float_negative_empty():
         hord.mesh(balls(8), spacing=(1, 1))
     with pytest.raises(ValueError, match="angle 40 is above the guaranteed bound"):
         hord.mesh(balls(8), angle=40)
-    with pytest.raises(NotImplementedError):
-        hord.mesh(balls(8), max_edge=3)
+    with pytest.raises(ValueError, match="shorter than one voxel"):
+        hord.mesh(balls(8), max_edge=0.5)
+    with pytest.raises(ValueError, match="max_edge"):
+        hord.mesh(balls(8), max_edge=-2)
     with pytest.raises(ValueError, match="no such file"):
         hord.read_image("/nonexistent/x.nii.gz")
     with pytest.raises(ValueError, match="unknown phantom"):

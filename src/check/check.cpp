@@ -6,6 +6,7 @@
 #include <map>
 
 #include "check/boundary_elements.hpp"
+#include "check/edge_lengths.hpp"
 #include "check/fidelity_reference.hpp"
 #include "check/hausdorff.hpp"
 #include "check/quality.hpp"
@@ -139,6 +140,7 @@ CheckReport check_mesh(const LabelImage<D>& image, const Mesh<D>& mesh, const Ch
 
   progress("quality", 0.0);
   rep.quality = detail::mesh_quality(mesh);
+  rep.edges = detail::edge_lengths<D>(g.u, mesh.points, mesh.cells, iso.cell);
   rep.seconds.emplace_back("quality", sw.lap());
 
   if (opt.topology) {
@@ -194,7 +196,7 @@ CheckReport check_mesh(const LabelImage<D>& image, const Mesh<D>& mesh, const Ch
   }
 
   // Verdict: only when bounds were requested.
-  rep.bounds_requested = opt.angle || opt.h_im || opt.h_mi;
+  rep.bounds_requested = opt.angle || opt.h_im || opt.h_mi || opt.max_edge;
   if (rep.bounds_requested) {
     auto& f = rep.failures;
     const auto& v = rep.validity;
@@ -208,6 +210,12 @@ CheckReport check_mesh(const LabelImage<D>& image, const Mesh<D>& mesh, const Ch
       f.push_back(fmt::format("quality: minimum {} angle {:.3f}° below the bound {:g}°", D == 3 ? "dihedral" : "",
                               rep.quality.min_angle, *opt.angle));
     const double unit = opt.mm ? iso.cell : 1.0;
+    // Lengths are computed in floating point from the written coordinates: a
+    // relative 1e-9 absorbs their rounding (an edge exactly at the bound).
+    if (opt.max_edge && rep.edges.max_voxels > *opt.max_edge / unit * (1 + 1e-9))
+      f.push_back(fmt::format("size: longest edge {:.4f} voxels ({:.4g} world units) exceeds the bound {:g} {}",
+                              rep.edges.max_voxels, rep.edges.max_world, *opt.max_edge,
+                              opt.mm ? "(world units)" : "voxels"));
     auto bound = [&](const std::optional<double>& b, const DirectedDistance& d, std::int32_t label, const char* what) {
       if (!b || !d.defined) return;
       const double lim = *b / unit;  // in voxels

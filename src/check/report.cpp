@@ -77,6 +77,10 @@ nlohmann::json to_json(const CheckReport& r) {
                   {"percentiles", pct},
                   {"cells_with_angle_below", below},
                   {"histogram_1deg", q.histogram}};
+  const auto& e = r.edges;
+  j["edges"] = {{"edges", e.edges},           {"min_voxels", e.min_voxels}, {"max_voxels", e.max_voxels},
+                {"min_world", e.min_world},   {"max_world", e.max_world},   {"longest_from", e.longest_from},
+                {"longest_to", e.longest_to}};
   if (r.fidelity_measured) {
     json mats = json::array();
     for (const auto& m : r.fidelity.materials)
@@ -125,6 +129,8 @@ std::string to_text(const CheckReport& r) {
   fmt::format_to(out, "; cells below");
   for (const auto& [t, c] : q.cells_below) fmt::format_to(out, " {:g}°: {}", t, c);
   fmt::format_to(out, "\n");
+  fmt::format_to(out, "edges: {}, length {:.4f}..{:.4f} voxels ({:.4g}..{:.4g} world units)\n", r.edges.edges,
+                 r.edges.min_voxels, r.edges.max_voxels, r.edges.min_world, r.edges.max_world);
   std::int64_t mismatch_vol = 0;
   (void)mismatch_vol;
   fmt::format_to(out, "volumes (mesh / image, world units):");

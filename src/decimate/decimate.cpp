@@ -29,6 +29,7 @@
 #include "decimate/compact.hpp"
 #include "decimate/embedding.hpp"
 #include "decimate/fidelity_witnesses.hpp"
+#include "decimate/edge_length_rule.hpp"
 #include "decimate/link_conditions.hpp"
 #include "decimate/mesh_state.hpp"
 #include "decimate/quality_rule.hpp"
@@ -39,7 +40,7 @@ namespace hord::decimate {
 
 namespace {
 
-enum Outcome : int { kAccepted, kQuality, kStratum, kLink, kEmbedding, kMeshToImage, kImageToMesh, kManifold, kDeferred, kOutcomes };
+enum Outcome : int { kAccepted, kQuality, kStratum, kLink, kEmbedding, kMeshToImage, kImageToMesh, kManifold, kEdgeLength, kDeferred, kOutcomes };
 
 // Per-thread scratch and counters.
 struct Worker {
@@ -69,6 +70,7 @@ struct Decimator {
   const Input& in;
   const Options& opt;
   QualityRule quality;
+  EdgeLengthRule edge_length;
   FidelityWitnesses fidelity;
   LeafMemberships leaves;
   OuterBoundary outer;
@@ -80,7 +82,7 @@ struct Decimator {
   Stats st;
   tbb::enumerable_thread_specific<Worker> workers;
 
-  Decimator(fill::LatticeTets& m, const Input& input, const Options& o) : in(input), opt(o), quality(o.angle) {
+  Decimator(fill::LatticeTets& m, const Input& input, const Options& o) : in(input), opt(o), quality(o.angle), edge_length(EdgeLengthRule::at_most(o.max_edge)) {
     s.pts = std::move(m.points);
     s.tets = std::move(m.tets);
     s.lab.assign(m.labels.begin(), m.labels.end());
@@ -113,6 +115,7 @@ struct Decimator {
     if (!r.contains(s.pts[static_cast<std::size_t>(b)])) return kDeferred;
     w.t = __rdtsc();
     w.a.build_tets(s, a);
+    if (!new_edges_ok(s, w.a, b, edge_length)) return kEdgeLength;
     if (!moved_tets_ok(s, w.a, b, quality, hint[static_cast<std::size_t>(a)])) return kQuality;
     w.lap(0);
     w.a.build_faces(s, w.faces);
@@ -351,7 +354,8 @@ struct Decimator {
                                          leaves.bytes());
     {
       static const char* outcome[] = {"accepted", "rejected_quality", "rejected_stratum", "rejected_link", "rejected_embedding",
-                                      "rejected_mesh_to_image", "rejected_image_to_mesh", "rejected_manifold", "deferred"};
+                                      "rejected_mesh_to_image", "rejected_image_to_mesh", "rejected_manifold", "rejected_edge_length",
+                                      "deferred"};
       static const char* step[] = {"quality", "stratum", "star_b", "tet_link", "boundary_links", "mesh_to_image",
                                    "image_to_mesh", "single_manifold", "no_fold", "outer_clash", "commit"};
       for (int k = 0; k < kOutcomes; ++k) {
@@ -376,6 +380,7 @@ struct Decimator {
     st.rejected_mesh_to_image = total(kMeshToImage);
     st.rejected_image_to_mesh = total(kImageToMesh);
     st.rejected_manifold = total(kManifold);
+    st.rejected_edge_length = total(kEdgeLength);
     st.deferred = total(kDeferred);
     if (std::getenv("HORD_PROFILE")) {
       auto g = [](std::uint64_t c) { return static_cast<double>(c) * 1e-9; };

@@ -12,12 +12,14 @@
 //     tetrahedral complex and on every interface complex and junction curve
 //     through the edge, and the image's stratum inside the union of the two
 //     vertices' octree leaves is one disk (one arc for a junction curve).
+//  4. size (with --max-edge): no new edge is longer than the bound.
 // Shortest edges first, repeated until no collapse is accepted; in parallel
 // over blocks of space, with a result that does not depend on the thread
 // count (decimate.cpp).
 #pragma once
 #include <cstdint>
 #include <functional>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -34,13 +36,14 @@ struct Options {
   Label background = 0;
   bool single_manifold = true;    // the leaf-union condition (the paper's)
   std::int32_t block_voxels = 32; // edge of the parallel blocks (a power of two >= 8); the result depends on it, not on threads
+  std::optional<double> max_edge; // iso voxels: no collapse creates a longer edge (--max-edge)
   std::function<void(double)> progress;
 };
 
 struct Stats {
   std::int64_t attempts = 0, accepted = 0, deferred = 0;  // deferred: reached outside its block, tried again later
   std::int64_t rejected_stratum = 0, rejected_link = 0, rejected_quality = 0, rejected_mesh_to_image = 0,
-               rejected_image_to_mesh = 0, rejected_manifold = 0, rejected_embedding = 0;
+               rejected_image_to_mesh = 0, rejected_manifold = 0, rejected_embedding = 0, rejected_edge_length = 0;
   int passes = 0;
   // Where the time went (the cost model of docs/design.md): setup steps, the
   // collapse loop, and within it the attempts by outcome ("accepted",

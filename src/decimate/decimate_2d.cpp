@@ -1,4 +1,5 @@
 #include "decimate/decimate_2d.hpp"
+#include "decimate/edge_length_rule.hpp"
 
 #include <tbb/parallel_for.h>
 
@@ -126,9 +127,10 @@ bool link_condition(std::int32_t a, std::int32_t b, const std::vector<Tri>& ta, 
 }
 
 struct Decimator2 {
-  Decimator2(const Input2& i, const Options& o) : in(i), opt(o) {}
+  Decimator2(const Input2& i, const Options& o) : in(i), opt(o), edge_length(EdgeLengthRule::at_most(o.max_edge)) {}
   const Input2& in;
   const Options& opt;
+  EdgeLengthRule edge_length;
   Stats st;
   std::vector<L2> pts;
   std::vector<Vec<2>> u;
@@ -453,6 +455,14 @@ struct Decimator2 {
       const auto& p = pts[static_cast<std::size_t>(n.v[0])];
       const auto& q = pts[static_cast<std::size_t>(n.v[1])];
       const auto& r = pts[static_cast<std::size_t>(n.v[2])];
+      if (edge_length.active()) {
+        const auto& pb = pts[static_cast<std::size_t>(b)];
+        for (auto x : n.v)
+          if (x != b && !edge_length.ok(pb, pts[static_cast<std::size_t>(x)])) {
+            ++st.rejected_edge_length;
+            return false;
+          }
+      }
       if (orient(p, q, r) <= 0 || !angles_ok(p, q, r)) {
         ++st.rejected_quality;
         return false;

@@ -1,6 +1,7 @@
 #include <fmt/format.h>
 
 #include <chrono>
+#include <cmath>
 #include <map>
 
 #include "check/boundary_elements.hpp"
@@ -12,6 +13,7 @@
 #include "hord/iso_grid.hpp"
 #include "hord/mesher.hpp"
 #include "surface/refine.hpp"
+#include "surface/size_splits.hpp"
 #include "surface/tree_summary.hpp"
 #include "util/peak_memory.hpp"
 
@@ -74,7 +76,25 @@ Result<MeshResultOf<D>> mesh_image(const LabelImage<D>& image, const MeshOptions
     MeshResultOf<D> out;
     double t = now();
     const IsoGrid<D> iso = make_iso_grid(image);
-    const surface::RefineOptions ro = surface::refine_options(opt, iso);
+    surface::RefineOptions ro = surface::refine_options(opt, iso);
+    // The element-size bound in iso voxels: leaves at most that big, and no
+    // collapse that makes a longer edge.
+    std::optional<double> max_edge_u;
+    if (opt.max_edge) {
+      const double unit = opt.mm ? iso.cell : 1.0;
+      if (!std::isfinite(*opt.max_edge) || *opt.max_edge <= 0)
+        return Error{fmt::format("mesh: --max-edge must be a positive length, not {:g}", *opt.max_edge)};
+      max_edge_u = *opt.max_edge / unit;
+      ro.max_leaf_level = surface::max_leaf_level(*max_edge_u);
+      if (ro.max_leaf_level < 0)
+        return Error{opt.mm ? fmt::format("mesh: --max-edge {:g} (world units) is shorter than one voxel ({:g}), the edge of "
+                                          "the smallest octree leaf: use --max-edge {:g} or more",
+                                          *opt.max_edge, unit, unit)
+                            : fmt::format("mesh: --max-edge {:g} voxels is shorter than one voxel, the edge of the smallest "
+                                          "octree leaf: use --max-edge 1 or more",
+                                          *opt.max_edge)};
+      ro.bound_background = opt.keep_background;
+    }
     auto rf = refine_tree(iso, ro);
     out.octree = surface::summarise_tree(rf);
     out.seconds_refine = rf.stats.seconds;
@@ -98,11 +118,12 @@ Result<MeshResultOf<D>> mesh_image(const LabelImage<D>& image, const MeshOptions
       dop.h_mi = ro.h_mi;
       dop.background = opt.background;
       dop.block_voxels = opt.decimate_block;
+      dop.max_edge = max_edge_u;
       if (opt.progress) dop.progress = [&](double f) { opt.progress("decimate", f); };
       const decimate::Stats ds = decimate_mesh(lt, iso, rf, dop);
       out.decimation = {ds.attempts, ds.accepted, ds.rejected_stratum, ds.rejected_link, ds.rejected_quality,
                         ds.rejected_mesh_to_image, ds.rejected_image_to_mesh, ds.rejected_manifold, ds.rejected_embedding, ds.passes,
-                        ds.deferred};
+                        ds.deferred, ds.rejected_edge_length};
       out.decimation_cost = {ds.seconds, ds.seconds_by_outcome, ds.seconds_by_step, ds.bytes};
       stage_done(out, "decimate", t);
     }
@@ -128,6 +149,7 @@ Result<MeshResultOf<D>> mesh_image(const LabelImage<D>& image, const MeshOptions
       co.h_mi = opt.h_mi;
       co.mm = opt.mm;
       co.background = opt.background;
+      co.max_edge = opt.max_edge;
       out.verification = check_mesh(image, m, co);
       stage_done(out, "verify", t);
     }
@@ -147,9 +169,11 @@ nlohmann::json to_json(const MeshResultOf<D>& r, const MeshOptions& o) {
   nlohmann::json j;
   j["options"] = {{"angle", o.angle}, {"h_im", o.h_im}, {"h_mi", o.h_mi}, {"mm", o.mm}, {"decimate", o.decimate},
                   {"background", o.background}};
+  if (o.max_edge) j["options"]["max_edge"] = *o.max_edge;
   const auto& s = r.octree;
   j["octree"] = {{"leaves", s.leaves}, {"rounds", s.rounds}, {"root_level", s.root_level},
-                 {"leaves_per_level", s.leaves_per_level}, {"two_material_leaves", s.two_material_leaves}};
+                 {"leaves_per_level", s.leaves_per_level}, {"two_material_leaves", s.two_material_leaves},
+                 {"size_splits", s.split_size}};
   j["dimension"] = D;
   j[D == 3 ? "surface_triangles" : "surface_segments"] = r.surface_facets;
   if (o.decimate) {
@@ -157,7 +181,8 @@ nlohmann::json to_json(const MeshResultOf<D>& r, const MeshOptions& o) {
     j["decimation"] = {{"passes", d.passes}, {"attempts", d.attempts}, {"accepted", d.accepted}, {"deferred", d.deferred},
                        {"rejected", {{"stratum", d.rejected_stratum}, {"link", d.rejected_link}, {"quality", d.rejected_quality},
                                      {"mesh_to_image", d.rejected_mesh_to_image}, {"image_to_mesh", d.rejected_image_to_mesh},
-                                     {"single_manifold", d.rejected_manifold}, {"embedding", d.rejected_embedding}}}};
+                                     {"single_manifold", d.rejected_manifold}, {"embedding", d.rejected_embedding},
+                                     {"edge_length", d.rejected_edge_length}}}};
   }
   j["filled"] = {{cells, r.filled_cells}, {"points", r.filled_points}};
   j["output"] = {{cells, r.mesh.cells.size()}, {"points", r.mesh.points.size()}};

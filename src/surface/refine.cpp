@@ -13,6 +13,7 @@
 #include "check/distance_engine.hpp"
 #include "surface/fidelity_feasibility.hpp"
 #include "surface/fidelity_splits.hpp"
+#include "surface/size_splits.hpp"
 #include "surface/verification_splits.hpp"
 #include "check/validity.hpp"
 #include "fill/fill.hpp"
@@ -210,6 +211,11 @@ Refined refine(const IsoGrid<3>& grid, const RefineOptions& opt) {
   {
     const auto [materials, balance] = presplit_materials(rf.tree, pyramid);
     rf.stats.material_splits += materials;
+    rf.stats.balance_splits += balance;
+  }
+  {
+    const auto [sized, balance] = presplit_size(rf.tree, pyramid, opt.max_leaf_level, opt.background, opt.bound_background);
+    rf.stats.size_splits += sized;
     rf.stats.balance_splits += balance;
   }
   double t_analysis = 0, t_surface = 0, t_fidelity = 0, t_verify = 0;

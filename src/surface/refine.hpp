@@ -21,12 +21,17 @@ struct RefineOptions {
   double certify_tolerance = 1e-3;
   bool native = true;  // certify against the native voxels (false: the isotropic resampling, for tests)
   int max_rounds = 1000;
+  // Element-size bound: no filled leaf above this level (-1: none); with
+  // bound_background also the background's leaves (when they are output).
+  int max_leaf_level = -1;
+  bool bound_background = false;
   std::function<void(const std::string&, double)> progress;
 };
 
 struct RefineStats {
   int rounds = 0;
-  std::int64_t topology_splits = 0, fidelity_splits = 0, material_splits = 0, balance_splits = 0, verification_splits = 0;
+  std::int64_t topology_splits = 0, fidelity_splits = 0, material_splits = 0, balance_splits = 0, verification_splits = 0,
+               size_splits = 0;
   SplitReasons reasons;  // accumulated over rounds
   std::vector<std::pair<std::string, double>> seconds;
 };

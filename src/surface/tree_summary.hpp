@@ -24,6 +24,7 @@ OctreeSummary summarise_tree(const R& rf) {
   s.split_fidelity = rf.stats.fidelity_splits;
   s.split_balance = rf.stats.balance_splits;
   s.split_verification = rf.stats.verification_splits;
+  s.split_size = rf.stats.size_splits;
   s.root_level = rf.tree.root_level;
   for (std::size_t a = 0; a < rf.rooted.origin.size(); ++a) s.root_origin[a] = rf.rooted.origin[a];
   return s;
