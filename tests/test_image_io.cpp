@@ -3,6 +3,11 @@
 #include <gtest/gtest.h>
 #include <zlib.h>
 
+#include <sys/resource.h>
+
+#include <algorithm>
+#include <array>
+#include <bit>
 #include <cctype>
 #include <chrono>
 #include <cmath>
@@ -11,8 +16,11 @@
 #include <filesystem>
 #include <fstream>
 #include <numbers>
+#include <optional>
 #include <string>
 #include <vector>
+
+#include <fmt/format.h>
 
 #include "hord/image_io.hpp"
 #include "io/itk_write_raw.hpp"
@@ -24,6 +32,7 @@ using hord::io::RawImageSpec;
 using hord::io::RawPixel;
 using hord::io::RawType;
 using hord::test::tmp_path;
+using namespace std::string_literals;
 
 namespace {
 
@@ -705,6 +714,138 @@ TEST(BadInput, GarbageAndUnknownFiles) {
   EXPECT_EQ(read_label_image_3d(tmp_path("missing.inr")).error(), tmp_path("missing.inr") + ": no such file");
   fs::create_directories(tmp_path("folder.nii"));
   EXPECT_READ_ERROR(tmp_path("folder.nii"), "directory");
+}
+
+// --------------------------------------------------------- TIFF pre-checks --
+
+namespace {
+
+// One TIFF directory entry: `data` is the value's bytes (inline when 4 or
+// fewer, else stored after the pixels), unless `offset` is given: then that
+// offset is written as it is and nothing is stored.
+struct TiffEntry {
+  std::uint16_t tag, type;
+  std::uint32_t count;
+  std::string data;
+  std::optional<std::uint32_t> offset{};
+};
+
+TiffEntry tiff_short(std::uint16_t tag, std::uint16_t v) { return {tag, 3, 1, std::string{char(v & 255), char(v >> 8)}}; }
+TiffEntry tiff_long(std::uint16_t tag, std::uint32_t v) {
+  std::string d(4, '\0');
+  std::memcpy(d.data(), &v, 4);  // little endian, as on this machine (checked below)
+  return {tag, 4, 1, d};
+}
+TiffEntry tiff_text(std::uint16_t tag, const std::string& text_with_nul) {
+  return {tag, 2, static_cast<std::uint32_t>(text_with_nul.size()), text_with_nul};
+}
+
+// A little-endian TIFF of 4 x 3 8-bit grey pixels (values 0..11, one strip)
+// with `extra` directory entries.
+std::vector<unsigned char> tiny_tiff(std::vector<TiffEntry> extra) {
+  static_assert(std::endian::native == std::endian::little);
+  const std::size_t n = 9 + extra.size();
+  const std::uint32_t pixels = static_cast<std::uint32_t>(8 + 2 + 12 * n + 4);
+  std::vector<TiffEntry> e = {tiff_short(256, 4), tiff_short(257, 3),  tiff_short(258, 8),
+                              tiff_short(259, 1), tiff_short(262, 1),  tiff_long(273, pixels),
+                              tiff_short(277, 1), tiff_short(278, 3),  tiff_long(279, 12)};
+  e.insert(e.end(), extra.begin(), extra.end());
+  std::stable_sort(e.begin(), e.end(), [](const TiffEntry& a, const TiffEntry& b) { return a.tag < b.tag; });
+  std::vector<unsigned char> f = {'I', 'I', 42, 0, 8, 0, 0, 0};
+  auto put = [&f](const void* p, std::size_t k) {
+    const auto* b = static_cast<const unsigned char*>(p);
+    f.insert(f.end(), b, b + k);
+  };
+  const auto count = static_cast<std::uint16_t>(n);
+  put(&count, 2);
+  std::string tail;  // out-of-line values, after the pixels
+  for (const TiffEntry& t : e) {
+    put(&t.tag, 2);
+    put(&t.type, 2);
+    put(&t.count, 4);
+    std::array<unsigned char, 4> value{};
+    if (t.offset) {
+      std::memcpy(value.data(), &*t.offset, 4);
+    } else if (t.data.size() <= 4) {
+      std::memcpy(value.data(), t.data.data(), t.data.size());
+    } else {
+      const auto at = static_cast<std::uint32_t>(pixels + 12 + tail.size());
+      std::memcpy(value.data(), &at, 4);
+      tail += t.data;
+    }
+    put(value.data(), 4);
+  }
+  const std::uint32_t next = 0;
+  put(&next, 4);
+  for (unsigned char v = 0; v < 12; ++v) f.push_back(v);
+  put(tail.data(), tail.size());
+  return f;
+}
+
+// Peak resident memory of this process so far, in MB.
+double peak_rss_mb() {
+  rusage u{};
+  getrusage(RUSAGE_SELF, &u);
+  return static_cast<double>(u.ru_maxrss) / 1024.0;  // kB on Linux
+}
+
+}  // namespace
+
+TEST(TiffPrecheck, TinyTiffWithTextTagsReads) {
+  // The control for the cases below: the crafted file is a valid TIFF, and
+  // text tags inline (4 bytes or fewer) and out of line pass the pre-check.
+  const std::string path = tmp_path("tiny.tif");
+  spit(path, tiny_tiff({tiff_text(269, "ab\0"s), tiff_text(270, "a label image\0"s),
+                        tiff_text(306, "2026:12:15 12:00:00\0"s)}));
+  auto r = read_label_image(path);
+  ASSERT_TRUE(r.ok()) << r.error();
+  ASSERT_TRUE(std::holds_alternative<Image2>(*r));
+  const auto& im = std::get<Image2>(*r);
+  EXPECT_EQ(im.dims, (IVec<2>{4, 3}));
+  for (std::size_t i = 0; i < 12; ++i) EXPECT_EQ(im.labels[i], i);
+}
+
+TEST(TiffPrecheck, HugeTextTagBeyondTheFileIsRefusedWithoutAllocating) {
+  // fuzz_image: a 230-byte TIFF whose DateTime claims 1667563535 characters
+  // at an offset beyond the file; the pre-check allocated (and zeroed) that
+  // much before noticing (1.9 GB of RSS and 23 s under ASan).
+  // (Peak RSS only grows: ctest runs each test in a process of its own, so
+  // `before` is that process's small baseline.)
+  const double before = peak_rss_mb();
+  for (const std::uint16_t tag : std::initializer_list<std::uint16_t>{306, 270, 29550}) {  // DateTime, ImageDescription, an unknown tag
+    SCOPED_TRACE(tag);
+    const std::string path = tmp_path("huge_text.tif");
+    spit(path, tiny_tiff({{tag, 2, 1667563535u, {}, 0x6e696f6fu}}));
+    EXPECT_READ_ERROR(path, fmt::format("text tag ({}) of 1667563535 bytes", tag));
+    EXPECT_READ_ERROR(path, "beyond the end of the file");
+  }
+  EXPECT_LT(peak_rss_mb() - before, 200.0) << "the refusal allocated the declared size";
+  // The boundary: a text value ending exactly at the end of the file is read;
+  // one byte more is beyond it.
+  auto file = tiny_tiff({tiff_text(270, "twelve chars\0"s)});
+  spit(tmp_path("last.tif"), file);
+  EXPECT_TRUE(read_label_image(tmp_path("last.tif")).ok());
+  const std::uint32_t at = static_cast<std::uint32_t>(file.size() - 13);
+  file = tiny_tiff({{270, 2, 14, {}, at}});
+  file.resize(at + 13, 0);  // the same file size, 13 bytes of text but a count of 14
+  spit(tmp_path("past.tif"), file);
+  EXPECT_READ_ERROR(tmp_path("past.tif"), "text tag (270) of 14 bytes");
+}
+
+TEST(TiffPrecheck, EmptyTextTagIsRefused) {
+  // fuzz_image (UBSan): a text tag of count 0 made the pre-check memcpy to
+  // the null data() of an empty vector. Empty, it has no NUL: refused.
+  const std::string path = tmp_path("empty_text.tif");
+  spit(path, tiny_tiff({{270, 2, 0, {}, 0}}));
+  EXPECT_READ_ERROR(path, "text tag (270) that is not NUL-terminated");
+}
+
+TEST(TiffPrecheck, DirectoryLongerThanTheFileIsRefused) {
+  auto file = tiny_tiff({});
+  file[8] = 0xff;  // 65535 entries in a file of 134 bytes
+  file[9] = 0xff;
+  spit(tmp_path("long_dir.tif"), file);
+  EXPECT_READ_ERROR(tmp_path("long_dir.tif"), "TIFF page 1 directory is cut off");
 }
 
 TEST(BadInput, ZeroDimension) {

@@ -424,7 +424,10 @@ void tiff_precheck(const std::string& path) {
       throw Failure(fmt::format("file is truncated: TIFF page {} (directory at byte {}) lies beyond the end of "
                                 "the file ({} bytes)", page, ifd, fsize));
     const auto n = get<std::uint16_t>(cnt, swap);
-    std::vector<unsigned char> entries(std::size_t(n) * 12 + 4);
+    const std::uintmax_t dir_bytes = std::uintmax_t(n) * 12 + 4;
+    if (dir_bytes > fsize - ifd - 2)
+      throw Failure(fmt::format("file is truncated: TIFF page {} directory is cut off", page));
+    std::vector<unsigned char> entries(dir_bytes);
     if (!read_at(ifd + 2, entries.data(), entries.size()))
       throw Failure(fmt::format("file is truncated: TIFF page {} directory is cut off", page));
     std::vector<std::uintmax_t> offsets, counts;
@@ -438,13 +441,22 @@ void tiff_precheck(const std::string& path) {
         throw Failure(fmt::format("corrupt TIFF: page {} has a DateTime tag that is not 20 characters", page));
       // ITK 5.2 strlen()s every ASCII tag, and libtiff keeps those of unknown
       // tags as they are: one without a NUL is read past (found by fuzz_image).
+      // The count and offset are checked against the file before anything is
+      // allocated: a 230-byte file declaring a DateTime of 1.67e9 characters
+      // made this check allocate (and zero) 1.67 GB (found by fuzz_image).
       if (get<std::uint16_t>(entry + 2, swap) == 2) {
-        const auto count = get<std::uint32_t>(entry + 4, swap);
+        const std::uintmax_t count = get<std::uint32_t>(entry + 4, swap);
+        const std::uintmax_t at = get<std::uint32_t>(entry + 8, swap);
+        if (count > 4 && (count > fsize || at > fsize - count))
+          throw Failure(fmt::format("file is truncated: TIFF page {} has a text tag ({}) of {} bytes at byte {}, "
+                                    "beyond the end of the file ({} bytes)", page, tag, count, at, fsize));
         std::vector<unsigned char> text(count);
-        if (count <= 4) std::memcpy(text.data(), entry + 8, count);
-        else if (count > fsize || !read_at(get<std::uint32_t>(entry + 8, swap), text.data(), count))
-          throw Failure(fmt::format("file is truncated: TIFF page {} has a text tag beyond the end of the file", page));
-        if (count == 0 || std::find(text.begin(), text.end(), 0) == text.end())
+        if (count > 4 && !read_at(at, text.data(), count))
+          throw Failure(fmt::format("file is truncated: TIFF page {} has a text tag ({}) beyond the end of the "
+                                    "file", page, tag));
+        // (Nothing copied for count 0: data() is null then; UBSan, found by fuzz_image.)
+        if (count > 0 && count <= 4) std::memcpy(text.data(), entry + 8, count);
+        if (std::find(text.begin(), text.end(), 0) == text.end())  // also when empty
           throw Failure(fmt::format("corrupt TIFF: page {} has a text tag ({}) that is not NUL-terminated", page, tag));
       }
       if (tag == 273 || tag == 324) offsets = tag_values(entry);
