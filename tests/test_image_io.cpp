@@ -716,7 +716,7 @@ TEST(BadInput, GarbageAndUnknownFiles) {
   EXPECT_READ_ERROR(tmp_path("folder.nii"), "directory");
 }
 
-// --------------------------------------------------------- TIFF pre-checks --
+// ------------------------------------------- TIFF and MetaImage pre-checks --
 
 namespace {
 
@@ -846,6 +846,24 @@ TEST(TiffPrecheck, DirectoryLongerThanTheFileIsRefused) {
   file[9] = 0xff;
   spit(tmp_path("long_dir.tif"), file);
   EXPECT_READ_ERROR(tmp_path("long_dir.tif"), "TIFF page 1 directory is cut off");
+}
+
+TEST(MetaImagePrecheck, CompressedDataFailingItsChecksumIsRefused) {
+  // fuzz_image: a deflate stream that decodes to the whole image but fails
+  // its Adler-32 check; MetaIO prints "Uncompress failed" and keeps the
+  // corrupt voxels, so a label image would read with wrong labels.
+  std::vector<std::uint16_t> v(6 * 5 * 4);
+  for (std::size_t i = 0; i < v.size(); ++i) v[i] = static_cast<std::uint16_t>((i * 37) % 11);
+  const std::string good = tmp_path("zip_good.mha");
+  write_raw(good, {6, 5, 4}, v, RawPixel::scalar, 1, true);
+  auto r = read_label_image(good);
+  ASSERT_TRUE(r.ok()) << r.error();
+  EXPECT_TRUE(std::get<Image3>(*r).labels == std::vector<Label>(v.begin(), v.end()));
+  auto bytes = slurp(good);
+  ASSERT_GT(bytes.size(), 4u);
+  bytes.back() ^= 0x01;  // the last byte of the stream's checksum (the data is LOCAL, at the end)
+  spit(tmp_path("zip_bad_check.mha"), bytes);
+  EXPECT_READ_ERROR(tmp_path("zip_bad_check.mha"), "corrupt compressed voxel data in the file: zlib: incorrect data check");
 }
 
 TEST(BadInput, ZeroDimension) {

@@ -224,8 +224,11 @@ std::uintmax_t named_data_file_size(const std::string& header_path, const std::s
 namespace {
 
 // Inflates (and discards) `length` bytes of compressed voxel data at `offset`
-// the way MetaIO does (zlib or gzip header) until `bytes` come out: MetaIO 5.2
-// loops forever on a stream that is corrupt or ends early (found by fuzz_image).
+// the way MetaIO does (zlib or gzip header): MetaIO 5.2 loops forever on a
+// stream that is corrupt or ends early (found by fuzz_image). The image needs
+// `bytes`; past them the stream is inflated on to its end, so that its
+// checksum is verified too: MetaIO only prints "Uncompress failed" on a
+// checksum error and keeps the (corrupt) voxels (found by fuzz_image).
 void check_inflates(const std::string& file, std::uintmax_t offset, std::uintmax_t length, std::uintmax_t bytes,
                     const std::string& where) {
   std::ifstream in(file, std::ios::binary);
@@ -234,8 +237,8 @@ void check_inflates(const std::string& file, std::uintmax_t offset, std::uintmax
   if (inflateInit2(&z, 15 + 32) != Z_OK) throw Failure("zlib: cannot initialise");
   std::vector<unsigned char> ibuf(std::size_t(1) << 16), obuf(std::size_t(1) << 16);
   std::uintmax_t left = length, produced = 0;
-  bool corrupt = false;
-  while (produced < bytes) {
+  std::string error;  // zlib's complaint, when it has one
+  for (;;) {
     if (z.avail_in == 0 && left > 0) {
       const auto n = static_cast<std::streamsize>(std::min<std::uintmax_t>(left, ibuf.size()));
       in.read(reinterpret_cast<char*>(ibuf.data()), n);
@@ -253,15 +256,18 @@ void check_inflates(const std::string& file, std::uintmax_t offset, std::uintmax
     produced += out_made;
     if (rc == Z_STREAM_END) break;
     if (rc != Z_OK && rc != Z_BUF_ERROR) {
-      corrupt = true;
+      error = z.msg ? z.msg : fmt::format("error {}", rc);
       break;
     }
     if (out_made == 0 && z.avail_in == in_before && (z.avail_in > 0 || left == 0)) break;  // no progress
   }
   inflateEnd(&z);
+  if (!error.empty())
+    throw Failure(fmt::format("corrupt compressed voxel data in {}: zlib: {} (after {} bytes; the image needs {})",
+                              where, error, produced, bytes));
   if (produced < bytes)
-    throw Failure(fmt::format("{} compressed voxel data: {} bytes decompress from {}, the image needs {}",
-                              corrupt ? "corrupt" : "truncated", produced, where, bytes));
+    throw Failure(fmt::format("truncated compressed voxel data: {} bytes decompress from {}, the image needs {}",
+                              produced, where, bytes));
 }
 
 }  // namespace
