@@ -74,6 +74,8 @@ foreach(src ${HORD_FUZZ_HARNESSES})
     list(APPEND inputs ${CMAKE_CURRENT_SOURCE_DIR}/regressions/${short})
   endif()
   add_test(NAME fuzz_replay_${short} COMMAND replay_${short} ${inputs})
+  # max_allocation_size_mb: as the fuzzers' -malloc_limit_mb, a single
+  # allocation over 1 GB for an input of at most 32 kB is a finding.
   set_tests_properties(fuzz_replay_${short} PROPERTIES LABELS fuzz ENVIRONMENT
-    "ASAN_OPTIONS=detect_leaks=1:abort_on_error=1;UBSAN_OPTIONS=print_stacktrace=1;LSAN_OPTIONS=suppressions=${PROJECT_SOURCE_DIR}/tests/sanitizers/lsan.supp")
+    "ASAN_OPTIONS=detect_leaks=1:abort_on_error=1:max_allocation_size_mb=1024;UBSAN_OPTIONS=print_stacktrace=1;LSAN_OPTIONS=suppressions=${PROJECT_SOURCE_DIR}/tests/sanitizers/lsan.supp")
 endforeach()
