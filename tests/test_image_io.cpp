@@ -866,6 +866,20 @@ TEST(MetaImagePrecheck, CompressedDataFailingItsChecksumIsRefused) {
   EXPECT_READ_ERROR(tmp_path("zip_bad_check.mha"), "corrupt compressed voxel data in the file: zlib: incorrect data check");
 }
 
+TEST(MetaImagePrecheck, EmptyDataFileNameIsRefused) {
+  // fuzz_image: "ElementDataFile =\0\0OCAL" is an empty name for MetaIO,
+  // which then opened the header's folder as the data file and allocated
+  // tellg() of the failed stream, (size_t)-1 bytes ("out of memory"; a crash
+  // under ASan).
+  const std::string head = "ObjectType = Image\nNDims = 2\nDimSize = 4 3\nElementType = MET_UCHAR\n"
+                           "CompressedData = True\nElementDataFile =";
+  for (const std::string& tail : {"\0\0OCAL\n"s, "   \n"s, "\n"s}) {
+    SCOPED_TRACE(tail.size());
+    spit(tmp_path("no_data_file.mha"), head + tail + std::string(12, 'x'));
+    EXPECT_READ_ERROR(tmp_path("no_data_file.mha"), "corrupt MetaImage header: ElementDataFile names no file");
+  }
+}
+
 TEST(BadInput, ZeroDimension) {
   auto nii = small_nifti(tmp_path("ok.nii"));
   set_nifti_dim(nii, 2, 0);

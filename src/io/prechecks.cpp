@@ -331,6 +331,10 @@ std::optional<std::uintmax_t> metaimage_precheck(const std::string& path, std::i
     } else if (key == "headersize") {
       vs >> header_size;
     } else if (key == "elementdatafile") {
+      // An empty name (or one a NUL ends at once) makes MetaIO open the
+      // header's folder as the data file; the size it then takes, tellg() of
+      // a stream that failed (-1), is allocated (found by fuzz_image).
+      if (val.empty()) throw Failure("corrupt MetaImage header: ElementDataFile names no file");
       data_file = val;
       data_at = pos;
       break;
