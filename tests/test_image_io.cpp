@@ -740,47 +740,63 @@ TiffEntry tiff_text(std::uint16_t tag, const std::string& text_with_nul) {
   return {tag, 2, static_cast<std::uint32_t>(text_with_nul.size()), text_with_nul};
 }
 
-// A little-endian TIFF of 4 x 3 8-bit grey pixels (values 0..11, one strip)
-// with `extra` directory entries.
-std::vector<unsigned char> tiny_tiff(std::vector<TiffEntry> extra) {
+// A little-endian TIFF with one page per element of `pages`: each 4 x 3
+// 8-bit grey pixels (values 0..11, one strip) with that element's directory
+// entries added; an entry with the tag of a standard one replaces it, and one
+// of type 0 removes it.
+std::vector<unsigned char> tiff_file(const std::vector<std::vector<TiffEntry>>& pages) {
   static_assert(std::endian::native == std::endian::little);
-  const std::size_t n = 9 + extra.size();
-  const std::uint32_t pixels = static_cast<std::uint32_t>(8 + 2 + 12 * n + 4);
-  std::vector<TiffEntry> e = {tiff_short(256, 4), tiff_short(257, 3),  tiff_short(258, 8),
-                              tiff_short(259, 1), tiff_short(262, 1),  tiff_long(273, pixels),
-                              tiff_short(277, 1), tiff_short(278, 3),  tiff_long(279, 12)};
-  e.insert(e.end(), extra.begin(), extra.end());
-  std::stable_sort(e.begin(), e.end(), [](const TiffEntry& a, const TiffEntry& b) { return a.tag < b.tag; });
   std::vector<unsigned char> f = {'I', 'I', 42, 0, 8, 0, 0, 0};
   auto put = [&f](const void* p, std::size_t k) {
     const auto* b = static_cast<const unsigned char*>(p);
     f.insert(f.end(), b, b + k);
   };
-  const auto count = static_cast<std::uint16_t>(n);
-  put(&count, 2);
-  std::string tail;  // out-of-line values, after the pixels
-  for (const TiffEntry& t : e) {
-    put(&t.tag, 2);
-    put(&t.type, 2);
-    put(&t.count, 4);
-    std::array<unsigned char, 4> value{};
-    if (t.offset) {
-      std::memcpy(value.data(), &*t.offset, 4);
-    } else if (t.data.size() <= 4) {
-      std::memcpy(value.data(), t.data.data(), t.data.size());
-    } else {
-      const auto at = static_cast<std::uint32_t>(pixels + 12 + tail.size());
-      std::memcpy(value.data(), &at, 4);
-      tail += t.data;
+  for (std::size_t page = 0; page < pages.size(); ++page) {
+    std::vector<TiffEntry> e = {tiff_short(256, 4), tiff_short(257, 3), tiff_short(258, 8),
+                                tiff_short(259, 1), tiff_short(262, 1), tiff_long(273, 0),
+                                tiff_short(277, 1), tiff_short(278, 3), tiff_long(279, 12)};
+    for (const TiffEntry& x : pages[page]) {
+      std::erase_if(e, [&](const TiffEntry& d) { return d.tag == x.tag; });
+      if (x.type != 0) e.push_back(x);
     }
-    put(value.data(), 4);
+    std::stable_sort(e.begin(), e.end(), [](const TiffEntry& a, const TiffEntry& b) { return a.tag < b.tag; });
+    const auto start = static_cast<std::uint32_t>(f.size());
+    const auto pixels = static_cast<std::uint32_t>(start + 2 + 12 * e.size() + 4);
+    for (TiffEntry& t : e)
+      if (t.tag == 273 && t.type == 4 && t.count == 1 && !t.offset) std::memcpy(t.data.data(), &pixels, 4);
+    const auto count = static_cast<std::uint16_t>(e.size());
+    put(&count, 2);
+    std::string tail;  // out-of-line values, after the pixels
+    for (const TiffEntry& t : e) {
+      put(&t.tag, 2);
+      put(&t.type, 2);
+      put(&t.count, 4);
+      std::array<unsigned char, 4> value{};
+      if (t.offset) {
+        std::memcpy(value.data(), &*t.offset, 4);
+      } else if (t.data.size() <= 4) {
+        std::memcpy(value.data(), t.data.data(), t.data.size());
+      } else {
+        const auto at = static_cast<std::uint32_t>(pixels + 12 + tail.size());
+        std::memcpy(value.data(), &at, 4);
+        tail += t.data;
+      }
+      put(value.data(), 4);
+    }
+    const auto next_at = f.size();
+    const std::uint32_t none = 0;
+    put(&none, 4);
+    for (unsigned char v = 0; v < 12; ++v) f.push_back(v);
+    put(tail.data(), tail.size());
+    if (page + 1 < pages.size()) {
+      const auto next = static_cast<std::uint32_t>(f.size());
+      std::memcpy(f.data() + next_at, &next, 4);
+    }
   }
-  const std::uint32_t next = 0;
-  put(&next, 4);
-  for (unsigned char v = 0; v < 12; ++v) f.push_back(v);
-  put(tail.data(), tail.size());
   return f;
 }
+
+std::vector<unsigned char> tiny_tiff(const std::vector<TiffEntry>& extra) { return tiff_file({extra}); }
 
 // Peak resident memory of this process so far, in MB.
 double peak_rss_mb() {
@@ -846,6 +862,59 @@ TEST(TiffPrecheck, DirectoryLongerThanTheFileIsRefused) {
   file[9] = 0xff;
   spit(tmp_path("long_dir.tif"), file);
   EXPECT_READ_ERROR(tmp_path("long_dir.tif"), "TIFF page 1 directory is cut off");
+}
+
+TEST(TiffPrecheck, StackPagesMustBeLaidOutAsTheFirst) {
+  // ITK 5.2 reads every page of a stack with the size and pixel format of
+  // page 1, into a row buffer sized for the page: a narrower page is read past
+  // (fuzz_image: a third page without ImageWidth, a heap overflow in
+  // TIFFImageIO::ReadGenericImage); other differences read the page's data as
+  // if it had page 1's format.
+  const TiffEntry page_type = tiff_long(254, 2);  // FILETYPE_PAGE, as ITK writes stacks
+  spit(tmp_path("stack.tif"), tiff_file({{page_type}, {page_type}, {page_type}}));
+  auto r = read_label_image(tmp_path("stack.tif"));
+  ASSERT_TRUE(r.ok()) << r.error();
+  ASSERT_TRUE(std::holds_alternative<Image3>(*r));
+  const auto& im = std::get<Image3>(*r);
+  EXPECT_EQ(im.dims, (IVec<3>{4, 3, 3}));
+  for (std::size_t i = 0; i < 36; ++i) EXPECT_EQ(im.labels[i], i % 12);
+  struct Case {
+    const char* name;
+    TiffEntry change;
+  };
+  for (const Case& c : {Case{"no width", {256, 0, 0, {}}}, Case{"narrower", tiff_short(256, 2)},
+                        Case{"shorter", tiff_short(257, 2)}, Case{"16 bits", tiff_short(258, 16)},
+                        Case{"2 samples", tiff_short(277, 2)}, Case{"photometric", tiff_short(262, 0)},
+                        Case{"signed", tiff_short(339, 2)}}) {
+    SCOPED_TRACE(c.name);
+    std::string name = c.name;
+    std::replace(name.begin(), name.end(), ' ', '_');
+    const std::string path = tmp_path("stack_" + name + ".tif");
+    spit(path, tiff_file({{page_type}, {page_type}, {page_type, c.change}}));
+    EXPECT_READ_ERROR(path, "corrupt TIFF stack: page 3 (");
+    EXPECT_READ_ERROR(path, "differs from page 1 (4 x 3, 1 sample(s) of 8 bits");
+  }
+}
+
+TEST(TiffPrecheck, StackSlicesMustMatchThePagesItsReaderReads) {
+  // ITK 5.2 counts the slices as the pages with SubFileType 0 (if any), and
+  // reads page k into slice k for every page but reduced-resolution images
+  // and masks, which it skips: other mixtures write past the slices.
+  const TiffEntry full = tiff_long(254, 0), reduced = tiff_long(254, 1), mask = tiff_long(254, 4);
+  spit(tmp_path("thumbnail_last.tif"), tiff_file({{full}, {full}, {reduced, tiff_short(256, 2)}}));
+  auto r = read_label_image(tmp_path("thumbnail_last.tif"));  // skipped at the end: fine
+  ASSERT_TRUE(r.ok()) << r.error();
+  EXPECT_EQ(std::get<Image3>(*r).dims, (IVec<3>{4, 3, 2}));
+  spit(tmp_path("thumbnail_first.tif"), tiff_file({{reduced}, {full}, {full}}));
+  EXPECT_READ_ERROR(tmp_path("thumbnail_first.tif"), "page 1 is a reduced-resolution image or a mask, before");
+  spit(tmp_path("mask_between.tif"), tiff_file({{full}, {mask}, {full}}));
+  EXPECT_READ_ERROR(tmp_path("mask_between.tif"), "page 2 is a reduced-resolution image or a mask, before");
+  spit(tmp_path("unmarked.tif"), tiff_file({{full}, {}, {full}}));
+  EXPECT_READ_ERROR(tmp_path("unmarked.tif"), "2 of its 3 pages are marked as full images (SubFileType 0), 1 are not");
+  spit(tmp_path("all_unmarked.tif"), tiff_file({{}, {}}));  // no SubFileType at all: 2 slices
+  r = read_label_image(tmp_path("all_unmarked.tif"));
+  ASSERT_TRUE(r.ok()) << r.error();
+  EXPECT_EQ(std::get<Image3>(*r).dims, (IVec<3>{4, 3, 2}));
 }
 
 TEST(MetaImagePrecheck, CompressedDataFailingItsChecksumIsRefused) {

@@ -389,6 +389,62 @@ std::optional<std::uintmax_t> metaimage_precheck(const std::string& path, std::i
 
 // ------------------------------------------------------------------ TIFF --
 
+namespace {
+
+// What ITK 5.2 takes from a TIFF page to read it (libtiff's defaults when a
+// tag is absent).
+struct TiffPage {
+  std::uintmax_t width = 0, length = 0, bits = 1, samples = 1, planar = 1, sample_format = 1;
+  std::optional<std::uintmax_t> photometric, subfile_type;
+  bool tiled = false;
+  // Reduced-resolution images and masks, which ITK skips in a stack.
+  bool ignored() const { return subfile_type && (*subfile_type & 5) != 0; }
+  std::string describe() const {
+    return fmt::format("{} x {}, {} sample(s) of {} bits, format {}, planar {}, photometric {}{}", width, length,
+                       samples, bits, sample_format, planar, photometric ? std::to_string(*photometric) : "none",
+                       tiled ? ", tiled" : "");
+  }
+  bool same_layout(const TiffPage& o) const {
+    return width == o.width && length == o.length && bits == o.bits && samples == o.samples && planar == o.planar &&
+           sample_format == o.sample_format && photometric == o.photometric && tiled == o.tiled;
+  }
+};
+
+// ITK 5.2 (TIFFReaderInternal::Initialize, TIFFImageIO::ReadVolume) reads a
+// TIFF of several pages as a stack. It counts the slices as the pages whose
+// SubFileType is 0 (when there are any; else all the pages it does not skip),
+// then reads page k, for every page it does not skip, into slice k of that
+// buffer, with the size and pixel format of page 1 into a row buffer sized for
+// page k. So a stack must have exactly one slice per page read, the skipped
+// pages last, and every page read laid out as page 1; otherwise ITK reads or
+// writes past its buffers (a page without ImageWidth: a heap overflow, found
+// by fuzz_image).
+void check_tiff_stack(const std::vector<TiffPage>& pages) {
+  if (pages.size() < 2) return;
+  std::size_t subfiles = 0, ignored = 0;
+  for (const TiffPage& p : pages) {
+    if (p.subfile_type && *p.subfile_type == 0) ++subfiles;
+    if (p.ignored()) ++ignored;
+  }
+  const std::size_t kept = pages.size() - ignored;
+  if (kept < 2) return;  // read as one 2D image: the first page
+  if (subfiles > 0 && subfiles != kept)
+    throw Failure(fmt::format("corrupt TIFF stack: {} of its {} pages are marked as full images (SubFileType 0), "
+                              "{} are not (ITK would read {} pages into {} slices)",
+                              subfiles, kept, kept - subfiles, kept, subfiles));
+  for (std::size_t k = 0; k < kept; ++k)
+    if (pages[k].ignored())
+      throw Failure(fmt::format("unsupported TIFF stack: page {} is a reduced-resolution image or a mask, before "
+                                "the last full page (ITK reads such stacks past their end)", k + 1));
+  for (std::size_t k = 1; k < kept; ++k)
+    if (!pages[k].same_layout(pages[0]))
+      throw Failure(fmt::format("corrupt TIFF stack: page {} ({}) differs from page 1 ({}); every page of a stack "
+                                "must have the size and pixel format of the first", k + 1, pages[k].describe(),
+                                pages[0].describe()));
+}
+
+}  // namespace
+
 void tiff_precheck(const std::string& path) {
   std::ifstream in(path, std::ios::binary);
   if (!in) return;
@@ -425,6 +481,8 @@ void tiff_precheck(const std::string& path) {
     return out;
   };
 
+  std::vector<TiffPage> pages;
+
   std::uintmax_t ifd = get<std::uint32_t>(hdr + 4, swap);
   std::set<std::uintmax_t> seen;
   for (int page = 1; ifd != 0; ++page) {
@@ -441,9 +499,12 @@ void tiff_precheck(const std::string& path) {
     if (!read_at(ifd + 2, entries.data(), entries.size()))
       throw Failure(fmt::format("file is truncated: TIFF page {} directory is cut off", page));
     std::vector<std::uintmax_t> offsets, counts;
+    TiffPage& pg = pages.emplace_back();
+    std::set<std::uint16_t> tags;  // libtiff ignores all but the first entry of a tag
     for (std::size_t e = 0; e < n; ++e) {
       const unsigned char* entry = entries.data() + 12 * e;
       const auto tag = get<std::uint16_t>(entry, swap);
+      const bool first = tags.insert(tag).second;
       // DateTime is 20 ASCII bytes by the standard; libtiff keeps a shorter
       // one as it is, and ITK 5.2 then copies 20 bytes out of it (a heap
       // overflow, found by fuzz_image).
@@ -469,15 +530,34 @@ void tiff_precheck(const std::string& path) {
         if (std::find(text.begin(), text.end(), 0) == text.end())  // also when empty
           throw Failure(fmt::format("corrupt TIFF: page {} has a text tag ({}) that is not NUL-terminated", page, tag));
       }
+      if (!first) continue;
       if (tag == 273 || tag == 324) offsets = tag_values(entry);
       if (tag == 279 || tag == 325) counts = tag_values(entry);
+      if (tag == 322 || tag == 323 || tag == 324 || tag == 325) pg.tiled = true;
+      const auto value = [&] {  // the first value of a SHORT or LONG tag
+        const auto v = tag_values(entry);
+        return v.empty() ? std::optional<std::uintmax_t>() : v.front();
+      };
+      switch (tag) {
+        case 254: pg.subfile_type = value(); break;
+        case 256: pg.width = value().value_or(0); break;
+        case 257: pg.length = value().value_or(0); break;
+        case 258: pg.bits = value().value_or(1); break;
+        case 262: pg.photometric = value(); break;
+        case 277: pg.samples = value().value_or(1); break;
+        case 284: pg.planar = value().value_or(1); break;
+        case 339: pg.sample_format = value().value_or(1); break;
+        default: break;
+      }
     }
     for (std::size_t k = 0; k < std::min(offsets.size(), counts.size()); ++k)
       if (offsets[k] + counts[k] > fsize)
         throw Failure(fmt::format("file is truncated: TIFF page {} data (bytes {}..{}) lies beyond the end of the "
                                   "file ({} bytes)", page, offsets[k], offsets[k] + counts[k], fsize));
     ifd = get<std::uint32_t>(entries.data() + 12 * std::size_t(n), swap);
+    if (pages.size() > 65535) throw Failure("TIFF with more than 65535 pages is not supported");
   }
+  check_tiff_stack(pages);
 }
 
 // ------------------------------------------------------------------- PNG --
