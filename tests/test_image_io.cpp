@@ -949,6 +949,27 @@ TEST(MetaImagePrecheck, EmptyDataFileNameIsRefused) {
   }
 }
 
+TEST(NiftiPrecheck, AbsurdSformEntryIsRefused) {
+  // fuzz_image: a finite sform with entries near FLT_MAX; ITK 5.2 takes the
+  // 4 x 4 sform apart with vnl_svd<float>, which then never returns (srow_x =
+  // 4.7e27 0 0 1.7e38 is enough: above FLT_MAX / 2 its sums overflow).
+  auto nii = small_nifti(tmp_path("sform_ok.nii"));  // sform_code 1
+  std::int16_t sform_code;
+  std::memcpy(&sform_code, nii.data() + 254, 2);
+  ASSERT_GT(sform_code, 0);
+  ASSERT_TRUE(read_label_image(tmp_path("sform_ok.nii")).ok());
+  for (const float big : {1.7070940e38f, 3e38f, 1e31f}) {
+    SCOPED_TRACE(big);
+    auto bad = nii;
+    const float row[4] = {4.7275372e27f, 0, 0, big};
+    std::memcpy(bad.data() + 280, row, sizeof row);
+    spit(tmp_path("sform_huge.nii"), bad);
+    EXPECT_READ_ERROR(tmp_path("sform_huge.nii"),
+                      fmt::format("corrupt NIfTI header: the sform (srow_x, srow_y, srow_z) has an absurd entry {:g} "
+                                  "(beyond +-1e30)", big));
+  }
+}
+
 TEST(BadInput, ZeroDimension) {
   auto nii = small_nifti(tmp_path("ok.nii"));
   set_nifti_dim(nii, 2, 0);

@@ -87,10 +87,20 @@ void nifti_precheck(const std::string& path, bool gzip, std::int64_t max_voxels)
   else if (d0s >= 1 && d0s <= 7) order = true;
   else if (d0 == 0 && get<std::int32_t>(h.data(), false) == static_cast<std::int32_t>(kHeaderSize)) order = false;
   else if (d0 == 0 && get<std::int32_t>(h.data(), true) == static_cast<std::int32_t>(kHeaderSize)) order = true;
+  // Finite is not enough: ITK takes the 4 x 4 sform apart with vnl_svd<float>,
+  // which never returns once an entry is beyond about FLT_MAX / 2 (1.7e38;
+  // sums overflow inside it; found by fuzz_image). 1e30 leaves room for that,
+  // and no image is 1e30 mm across.
+  constexpr double kSformLimit = 1e30;
   if (order && h[344] == 'n' && get<std::int16_t>(h.data() + 254, *order) > 0)
-    for (int k = 0; k < 12; ++k)
-      if (!std::isfinite(get<float>(h.data() + 280 + 4 * k, *order)))
+    for (int k = 0; k < 12; ++k) {
+      const float v = get<float>(h.data() + 280 + 4 * k, *order);
+      if (!std::isfinite(v))
         throw Failure("corrupt NIfTI header: the sform (srow_x, srow_y, srow_z) has non-finite entries");
+      if (std::abs(v) > kSformLimit)
+        throw Failure(fmt::format("corrupt NIfTI header: the sform (srow_x, srow_y, srow_z) has an absurd entry "
+                                  "{:g} (beyond +-1e30)", v));
+    }
   // niftilib sizes its read by bitpix, ITK its copy by the datatype: a
   // mismatch overflows ITK's buffer (found by fuzz_image, magic "n+3").
   if (order && h[344] == 'n') {
@@ -108,9 +118,14 @@ void nifti_precheck(const std::string& path, bool gzip, std::int64_t max_voxels)
     const auto hsize = get<std::int32_t>(h.data(), sw);
     if (hsize == static_cast<std::int32_t>(kHeader2Size) && got >= static_cast<int>(kHeader2Size) &&
         get<std::int32_t>(h.data() + 348, sw) > 0) {  // NIfTI-2: sform_code, then double srow_x/y/z at 400
-      for (int k = 0; k < 12; ++k)
-        if (!std::isfinite(get<double>(h.data() + 400 + 8 * k, sw)))
+      for (int k = 0; k < 12; ++k) {
+        const double v = get<double>(h.data() + 400 + 8 * k, sw);
+        if (!std::isfinite(v))
           throw Failure("corrupt NIfTI-2 header: the sform (srow_x, srow_y, srow_z) has non-finite entries");
+        if (std::abs(v) > kSformLimit)  // ITK keeps it as float: beyond FLT_MAX it is infinite
+          throw Failure(fmt::format("corrupt NIfTI-2 header: the sform (srow_x, srow_y, srow_z) has an absurd "
+                                    "entry {:g} (beyond +-1e30)", v));
+      }
     }
   }
 
