@@ -970,6 +970,60 @@ TEST(NiftiPrecheck, AbsurdSformEntryIsRefused) {
   }
 }
 
+TEST(MetaImagePrecheck, HeaderIsReadAsMetaIOReadsIt) {
+  const std::string data(36, '\x01');
+  auto mha = [&](const std::string& fields) {
+    return "ObjectType = Image\n" + fields + "ElementType = MET_UCHAR\nElementDataFile = LOCAL\n" + data;
+  };
+  // ':' separates a name from its value as '=' does.
+  spit(tmp_path("colon.mha"), mha("NDims: 3\nDimSize: 4 3 3\n"));
+  auto r = read_label_image(tmp_path("colon.mha"));
+  ASSERT_TRUE(r.ok()) << r.error();
+  EXPECT_EQ(std::get<Image3>(*r).dims, (IVec<3>{4, 3, 3}));
+  spit(tmp_path("colon_big.mha"), mha("NDims: 3\nDimSize: 400 300 300\n"));
+  EXPECT_READ_ERROR(tmp_path("colon_big.mha"), "file is truncated: 400 x 300 x 300 voxels need 36000000 bytes");
+  // fuzz_image (SIGFPE in MetaImage::ReadStream): MetaIO takes a line without
+  // a separator for a name whose value is after the next '=', so the
+  // ElementDataFile below it vanished and MetaIO read on, into fields the
+  // pre-check had not seen.
+  spit(tmp_path("no_separator.mha"), mha("NDims = 3\nDimSize = 4 3 3\nBinar.DataB\n"));
+  EXPECT_READ_ERROR(tmp_path("no_separator.mha"), "corrupt MetaImage header: line 4 is not 'name = value'");
+  spit(tmp_path("cr_in_name.mha"), mha("NDims = 3\nDim\rSize = 4 3 3\n"));
+  EXPECT_READ_ERROR(tmp_path("cr_in_name.mha"), "corrupt MetaImage header: line 3 is not 'name = value'");
+  spit(tmp_path("blank_lines.mha"), mha("\n  \t\nNDims = 3\r\nDimSize = 4 3 3\n"));  // skipped by MetaIO too
+  EXPECT_TRUE(read_label_image(tmp_path("blank_lines.mha")).ok());
+  // MetaIO reads NDims sizes, from the next lines if need be; and a second
+  // NDims changes what it reads after the first.
+  spit(tmp_path("short_dims.mha"), mha("NDims = 3\nDimSize = 4 3\n"));
+  EXPECT_READ_ERROR(tmp_path("short_dims.mha"), "DimSize has 2 sizes for NDims = 3");
+  spit(tmp_path("ndims_twice.mha"), mha("NDims = 3\nDimSize = 4 3 3\nNDims = 4\n"));
+  EXPECT_READ_ERROR(tmp_path("ndims_twice.mha"), "corrupt MetaImage header: NDims is given twice");
+}
+
+TEST(MetaImagePrecheck, TextValuesLongerThanMetaIOBuffersAreRefused) {
+  // MetaIO strcpy()s text values into 255-byte buffers: a Comment, Name or
+  // ObjectType of 255 characters made glibc abort the process.
+  const std::string data(36, '\x01');
+  auto mha = [&](const std::string& field) {
+    return "ObjectType = Image\nNDims = 3\nDimSize = 4 3 3\nElementType = MET_UCHAR\n" + field +
+           "\nElementDataFile = LOCAL\n" + data;
+  };
+  for (const char* name : {"Comment", "Name", "ObjectSubType"}) {
+    SCOPED_TRACE(name);
+    spit(tmp_path("text254.mha"), mha(std::string(name) + " = " + std::string(254, 'x')));
+    EXPECT_TRUE(read_label_image(tmp_path("text254.mha")).ok());
+    spit(tmp_path("text255.mha"), mha(std::string(name) + " = " + std::string(255, 'x')));
+    EXPECT_READ_ERROR(tmp_path("text255.mha"), "the text on line 5 is longer than MetaIO takes (254 characters)");
+  }
+  // Numbers may be longer: MetaIO parses them.
+  std::string matrix = "TransformMatrix =";
+  for (int k = 0; k < 9; ++k) matrix += k % 4 == 0 ? " 1.0000000000000000000000000000" : " 0.0000000000000000000000000000";
+  ASSERT_GT(matrix.size(), 255u);
+  spit(tmp_path("long_matrix.mha"), mha(matrix));
+  auto r = read_label_image(tmp_path("long_matrix.mha"));
+  EXPECT_TRUE(r.ok()) << r.error();
+}
+
 TEST(BadInput, ZeroDimension) {
   auto nii = small_nifti(tmp_path("ok.nii"));
   set_nifti_dim(nii, 2, 0);

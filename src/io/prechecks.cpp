@@ -300,7 +300,9 @@ std::optional<std::uintmax_t> metaimage_precheck(const std::string& path, std::i
   std::optional<std::uintmax_t> compressed_size;
   std::intmax_t header_size = 0;
   std::string data_file;
-  std::size_t pos = 0, data_at = 0;
+  std::size_t pos = 0, data_at = 0, line_no = 0;
+  std::optional<long long> ndims;
+  std::set<std::string> seen_keys;
   // The whole file is in `header` when it is shorter: then its last line counts
   // even without a newline (MetaIO reads it so, e.g. an ElementDataFile name).
   const bool whole = header.size() < 64 * 1024;
@@ -312,17 +314,42 @@ std::optional<std::uintmax_t> metaimage_precheck(const std::string& path, std::i
     }
     const std::string line = header.substr(pos, nl - pos);
     pos = nl + 1;
-    const auto eq = line.find('=');
+    ++line_no;
+    // MetaIO's reader (MET_Read) takes a field name up to '=' or ':' (both
+    // separate names from values) or the end of the line. A name that ends
+    // with the line is unknown to it, and it then skips ahead to the next
+    // separator, wherever it is, and takes the value there as that name's:
+    // the next field (e.g. an ElementDataFile) vanishes, and the header it
+    // reads is no longer the one checked here (a division by zero in
+    // MetaImage::ReadStream, found by fuzz_image). Blank lines it skips.
+    const auto start = line.find_first_not_of(" \t\r\v\f");
+    const auto eq = line.find_first_of("=:");
+    if (start != std::string::npos && (eq == std::string::npos || line.find('\r', start) < eq))
+      throw Failure(fmt::format("corrupt MetaImage header: line {} is not 'name = value'", line_no));
     // MetaIO copies a field name into a 255-byte buffer unchecked: a longer
     // one overflows it (glibc aborts; found by fuzz_image).
     if ((eq == std::string::npos ? line.size() : eq) >= 255)
       throw Failure("corrupt MetaImage header: a line or field name longer than 254 characters");
+    // MetaIO strcpy()s text values (Comment, Name, ObjectType, ...) into
+    // 255-byte buffers: a longer one overflows them (glibc aborts). Numbers
+    // (a TransformMatrix) it parses, and they may be longer.
+    if (eq != std::string::npos) {
+      const auto value_at = line.find_first_not_of(" \t", eq + 1);
+      if (value_at != std::string::npos && line.size() - value_at >= 255 &&
+          line.find_first_not_of("0123456789+-.eE \t\r", value_at) != std::string::npos)
+        throw Failure(fmt::format("corrupt MetaImage header: the text on line {} is longer than MetaIO takes (254 "
+                                  "characters)", line_no));
+    }
     if (eq == std::string::npos) continue;
     // MetaIO compares names and copies values as C strings: a NUL ends them
     // ("ElementDataFile\0\0...NDims = 3%..." is an ElementDataFile; found by fuzz_image).
     const std::string key = lower(strip(c_string(line.substr(0, eq))));
     const std::string val = strip(c_string(line.substr(eq + 1)));
     std::istringstream vs(val);
+    // A second NDims or DimSize changes what MetaIO reads after the first (it
+    // reads DimSize with the NDims seen so far).
+    if ((key == "ndims" || key == "dimsize") && !seen_keys.insert(key).second)
+      throw Failure(fmt::format("corrupt MetaImage header: {} is given twice", key == "ndims" ? "NDims" : "DimSize"));
     if (key == "ndims" || key == "elementnumberofchannels") {
       // MetaIO reads NDims values for several fields: a huge NDims makes it
       // loop (nearly) forever (found by fuzz_image). It allows at most 10.
@@ -331,9 +358,14 @@ std::optional<std::uintmax_t> metaimage_precheck(const std::string& path, std::i
         throw Failure(fmt::format("corrupt MetaImage header: {} = {}", key == "ndims" ? "NDims" : "ElementNumberOfChannels",
                                   val.substr(0, 40)));
       if (key == "elementnumberofchannels") channels = static_cast<std::uintmax_t>(n);
+      else ndims = n;
     } else if (key == "dimsize") {
       dims.clear();
       for (std::uintmax_t d; vs >> d;) dims.push_back(d);
+      // MetaIO reads NDims numbers, on the following lines if this one has
+      // fewer, and the fields there are lost.
+      if (ndims && static_cast<long long>(dims.size()) != *ndims)
+        throw Failure(fmt::format("corrupt MetaImage header: DimSize has {} sizes for NDims = {}", dims.size(), *ndims));
     } else if (key == "elementtype") {
       value_size = met_size(val);
     } else if (key == "binarydata") {
