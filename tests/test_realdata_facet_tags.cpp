@@ -4,9 +4,9 @@
 // against the background, a face of an A and a B tetrahedron is A|B), and the
 // .xdmf written holds exactly these counts per tag in its HDF5 file.
 //
-// The mesh is hord's filled octree mesh of the whole image (no decimation,
-// ~40 s on 2 cores; decimating full aal takes minutes): the same
-// facet_tags() and writers run on every mesh hord writes.
+// The mesh is hord's decimated mesh of the whole image at H = 2, 15°, which
+// this test also holds to every guarantee (it is RealDataMesh.AalFull: full
+// aal is meshed once in the suite, for both).
 #include <gtest/gtest.h>
 #include <hdf5.h>
 
@@ -16,6 +16,7 @@
 #include "hord/image_io.hpp"
 #include "hord/mesh_io.hpp"
 #include "hord/mesher.hpp"
+#include "support/mesh_guarantees.hpp"
 #include "support/paths.hpp"
 
 using namespace hord;
@@ -55,19 +56,7 @@ std::map<std::array<std::int32_t, 2>, std::size_t> pairs_from_tets(const Mesh<3>
 
 }  // namespace
 
-TEST(RealDataFacetTags, AalCountsPerPairMatchTheTetrahedra) {
-  HORD_REQUIRE_FILE(test::kAal);
-  auto im = read_label_image_3d(test::kAal);
-  ASSERT_TRUE(im.ok()) << im.error();
-  MeshOptions o;
-  o.angle = 15;
-  o.h_im = o.h_mi = 2;
-  o.decimate = false;
-  o.verify = false;
-  auto r = make_mesh(*im, o);
-  ASSERT_TRUE(r.ok()) << r.error();
-  const Mesh<3>& m = r->mesh;
-
+static void expect_facet_counts(const Mesh<3>& m) {
   const FacetTags<3> ft = facet_tags(m, 0);
   const auto want = pairs_from_tets(m, 0);
   std::map<std::array<std::int32_t, 2>, std::size_t> got;
@@ -102,4 +91,11 @@ TEST(RealDataFacetTags, AalCountsPerPairMatchTheTetrahedra) {
     ++in_file[ft.pairs[static_cast<std::size_t>(t) - 1]];
   }
   EXPECT_EQ(in_file, want);
+}
+
+TEST(RealDataMesh, AalFull) {
+  HORD_REQUIRE_FILE(test::kAal);
+  auto im = read_label_image_3d(test::kAal);
+  ASSERT_TRUE(im.ok()) << im.error();
+  test::expect_mesh_guarantees<3>(*im, 2.0, 15.0, true, "aal", 0.25, expect_facet_counts);
 }

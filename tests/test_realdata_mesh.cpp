@@ -17,12 +17,8 @@ using namespace hord;
 
 using test::expect_mesh_guarantees;
 
-TEST(RealDataMesh, AalFull) {
-  HORD_REQUIRE_FILE(test::kAal);
-  auto im = read_label_image_3d(test::kAal);
-  ASSERT_TRUE(im.ok()) << im.error();
-  expect_mesh_guarantees(*im, 2.0, 15.0, true, "aal", 0.25);
-}
+// RealDataMesh.AalFull is in test_realdata_facet_tags.cpp: the same mesh of
+// full aal also has its facet tags counted there.
 
 TEST(RealDataMesh, LiverFull) {
   HORD_REQUIRE_FILE(test::kLiver);

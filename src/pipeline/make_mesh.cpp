@@ -27,10 +27,12 @@ surface::Refined refine_tree(const IsoGrid<3>& g, const surface::RefineOptions& 
 surface::Refined2 refine_tree(const IsoGrid<2>& g, const surface::RefineOptions& o) { return surface::refine_2d(g, o); }
 std::size_t surface_size(const surface::Refined& rf) { return rf.surface.tris.size(); }
 std::size_t surface_size(const surface::Refined2& rf) { return rf.surface.segments.size(); }
-fill::LatticeTets fill_tree(const surface::Refined& rf, const MeshOptions& o) {
+fill::LatticeTets fill_tree(surface::Refined& rf, const MeshOptions& o) {
+  // Refinement's last topology verification filled the final tree already.
+  if (!o.keep_background && !rf.fill.tets.empty()) return std::move(rf.fill);
   return fill::fill_octree(rf.tree, rf.analysis, o.background, o.keep_background);
 }
-fill::LatticeTris fill_tree(const surface::Refined2& rf, const MeshOptions& o) {
+fill::LatticeTris fill_tree(surface::Refined2& rf, const MeshOptions& o) {
   return fill::fill_quadtree(rf.tree, rf.analysis, o.background, o.keep_background);
 }
 auto& cells_of(fill::LatticeTets& m) { return m.tets; }

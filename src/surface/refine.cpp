@@ -14,6 +14,7 @@
 #include "surface/fidelity_feasibility.hpp"
 #include "surface/fidelity_splits.hpp"
 #include "surface/size_splits.hpp"
+#include "util/peak_memory.hpp"
 #include "surface/verification_splits.hpp"
 #include "check/validity.hpp"
 #include "fill/fill.hpp"
@@ -28,6 +29,12 @@ namespace hord::surface {
 namespace {
 double now() {
   return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
+}
+// HORD_DEBUG: the process's memory at a step of the loop (for the cost model).
+void debug_memory(const char* step) {
+  if (std::getenv("HORD_DEBUG"))
+    fmt::print(stderr, "  memory after {}: {:.0f} MB now, {:.0f} MB peak\n", step, static_cast<double>(current_rss_kb()) / 1024.0,
+               static_cast<double>(peak_rss_kb()) / 1024.0);
 }
 }  // namespace
 
@@ -141,17 +148,25 @@ bool image_singular(const RootedGrid<3>& g, Label L, const octree::Lattice<3>& p
 // Compares the topology of the filled mesh with the image's; marks for
 // splitting the leaves around every point where a mismatched material's
 // boundary is singular in one and not in the other. Returns how many leaves.
-std::size_t topology_splits(const Refined& rf, const TopologyInvariants& image_topo, std::vector<char>& split) {
-  const fill::LatticeTets lt = fill::fill_octree(rf.tree, rf.analysis, rf.rooted.background, false);
+std::size_t topology_splits(const Refined& rf, const TopologyInvariants& image_topo, std::vector<char>& split,
+                            fill::LatticeTets* matched) {
+  fill::LatticeTets lt = fill::fill_octree(rf.tree, rf.analysis, rf.rooted.background, false);
+  // The fill's arrays move into the mesh (this is refinement's peak: the whole
+  // filled mesh with its adjacency).
   Mesh<3> m;
   m.points.resize(lt.points.size());
   for (std::size_t i = 0; i < lt.points.size(); ++i) m.points[i] = {double(lt.points[i][0]), double(lt.points[i][1]), double(lt.points[i][2])};
-  m.cells = lt.tets;
+  m.cells = std::move(lt.tets);
   m.labels.assign(lt.labels.begin(), lt.labels.end());
   const VertexCells vc = vertex_cells<3>(m.points.size(), m.cells);
   const auto nb = facet_neighbors<3>(m.points.size(), m.cells, &vc);
   const TopologyInvariants mt = mesh_topology(m, rf.rooted.background, &vc, &nb);
-  if (compare_topology(image_topo, mt).empty()) return 0;
+  if (compare_topology(image_topo, mt).empty()) {
+    // This is the final fill (without the background): the pipeline keeps it.
+    lt.tets = std::move(m.cells);
+    *matched = std::move(lt);
+    return 0;
+  }
   std::set<std::int32_t> bad = mismatched_labels(image_topo, mt);
   bad.erase(rf.rooted.background);
   // Per bad material: vertices where its boundary complex is singular in the mesh.
@@ -205,6 +220,7 @@ Refined refine(const IsoGrid<3>& grid, const RefineOptions& opt) {
   rf.reference = detail::fidelity_reference(grid, opt.background, opt.native);
   const auto& ref = rf.reference;
   rf.stats.seconds.emplace_back("setup", now() - t0);
+  debug_memory("setup");
   t0 = now();
   rf.tree = octree::make_root<3>(root_level);
   // Materials first: cheap, and most early splits are for it.
@@ -263,6 +279,7 @@ Refined refine(const IsoGrid<3>& grid, const RefineOptions& opt) {
     t = now();
     rf.analysis = analyse(rf.tree, rf.rooted, pyramid);
     t_analysis += now() - t;
+    debug_memory("full analysis");
     if (rf.analysis.splits()) {
       rf.stats.topology_splits += static_cast<std::int64_t>(rf.analysis.splits());
       split_and_balance(rf.analysis.split);
@@ -271,10 +288,12 @@ Refined refine(const IsoGrid<3>& grid, const RefineOptions& opt) {
     t = now();
     rf.surface = build_surface(rf.tree, rf.analysis);
     t_surface += now() - t;
+    debug_memory("surface");
     t = now();
     std::fill(split.begin(), split.end(), 0);
     const FidelityVerdict fv = fidelity_splits(rf, ref, opt, split);
     t_fidelity += now() - t;
+    debug_memory("fidelity");
     std::size_t m = 0;
     for (char c : split) m += c != 0;
     if (fv.violations > 0 && m == 0) throw Failure(unreachable_bound_message(grid, opt.h_im, opt.h_mi));
@@ -285,8 +304,9 @@ Refined refine(const IsoGrid<3>& grid, const RefineOptions& opt) {
       // the points where the boundary complexes differ (worst case: down to
       // voxels, which are exact).
       t = now();
-      const std::size_t culprits = topology_splits(rf, image_topo, split);
+      const std::size_t culprits = topology_splits(rf, image_topo, split, &rf.fill);
       t_verify += now() - t;
+      debug_memory("topology verification");
       if (std::getenv("HORD_DEBUG")) fmt::print(stderr, "round {}: topology verification splits {}\n", rf.stats.rounds, culprits);
       if (!culprits) break;
       rf.stats.verification_splits += static_cast<std::int64_t>(culprits);

@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "check/fidelity_reference.hpp"
+#include "fill/fill.hpp"
 #include "hord/iso_grid.hpp"
 #include "octree/label_summary.hpp"
 #include "surface/analysis.hpp"
@@ -44,6 +45,9 @@ struct Refined {
   LatticeSurface surface;
   RefineStats stats;
   detail::FidelityReference<3> reference;  // what fidelity was certified against (decimation keeps it)
+  // The fill of the final tree without the background (what hord mesh fills
+  // by default), built by the last topology verification.
+  fill::LatticeTets fill;
 };
 
 

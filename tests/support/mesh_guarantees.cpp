@@ -10,7 +10,7 @@ namespace hord::test {
 
 template <int D>
 void expect_mesh_guarantees(const LabelImage<D>& im, double h, double angle, bool decimate, const std::string& what,
-                            double max_ratio) {
+                            double max_ratio, const std::function<void(const Mesh<D>&)>& also) {
   MeshOptions o;
   o.h_im = o.h_mi = h;
   o.angle = angle;
@@ -35,9 +35,12 @@ void expect_mesh_guarantees(const LabelImage<D>& im, double h, double angle, boo
   std::cout << setting << ": filled " << r->filled_cells << ", output " << r->mesh.cells.size() << " cells, min angle "
             << v.quality.min_angle << ", h(M,I) <= " << v.fidelity.worst_mesh_to_image.hi << ", h(I,M) <= "
             << v.fidelity.worst_image_to_mesh.hi << "\n";
+  if (also) also(r->mesh);
 }
 
-template void expect_mesh_guarantees(const LabelImage<2>&, double, double, bool, const std::string&, double);
-template void expect_mesh_guarantees(const LabelImage<3>&, double, double, bool, const std::string&, double);
+template void expect_mesh_guarantees(const LabelImage<2>&, double, double, bool, const std::string&, double,
+                                     const std::function<void(const Mesh<2>&)>&);
+template void expect_mesh_guarantees(const LabelImage<3>&, double, double, bool, const std::string&, double,
+                                     const std::function<void(const Mesh<3>&)>&);
 
 }  // namespace hord::test
