@@ -83,7 +83,8 @@ if(HORD_FUZZ)
   add_library(hord_io STATIC ${HORD_IO_SOURCES} $<TARGET_OBJECTS:hord_itk>)
   target_include_directories(hord_io PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
   target_compile_options(hord_io PRIVATE ${HORD_WARNINGS})
-  target_link_libraries(hord_io PUBLIC TBB::tbb fmt::fmt nlohmann_json::nlohmann_json ${ITK_LIBRARIES} ZLIB::ZLIB)
+  target_link_libraries(hord_io PUBLIC TBB::tbb fmt::fmt nlohmann_json::nlohmann_json ${ITK_LIBRARIES} ZLIB::ZLIB
+                        HDF5::HDF5)  # src/io/xdmf_write.cpp
   add_library(hord STATIC ${HORD_SOURCES})
   target_link_libraries(hord PUBLIC hord_io)
 else()
