@@ -13,6 +13,7 @@
 //                is label 1 instead of 0, bit 7 h(I,M) != h(M,I) (h_mi = 2 H + 0.5)
 //   the rest     one byte per voxel, label = b % k (zeros when it runs out)
 #pragma once
+#include <algorithm>
 #include <cmath>
 #include <string>
 
@@ -105,13 +106,30 @@ MesherCase<D> decode_mesher_case(const std::uint8_t* data, std::size_t size, int
 }
 
 // make_mesh must succeed (unless the image holds only background) and its
-// verification (hord check in process) must pass.
+// verification (hord check in process) must pass. A Hausdorff bound below
+// what the lattice can reach on non-integer spacing ratios is refused with the
+// smallest bound that works ("use --hausdorff X or more", X in isotropic
+// voxels): then X must be above the bound refused, and meshing with X must
+// succeed and pass.
 template <int D>
-void require_mesh_guarantees(const MesherCase<D>& c) {
+void require_mesh_guarantees(const MesherCase<D>& c, bool may_raise_bound = true) {
   const auto r = make_mesh(c.image, c.options);
   if (!r) {
-    if (r.error().find("holds only background") != std::string::npos) return;
-    die("make_mesh failed", r.error() + " [" + c.describe() + "]");
+    const std::string& e = r.error();
+    if (e.find("holds only background") != std::string::npos) return;
+    const auto use = e.find("use --hausdorff ");
+    if (may_raise_bound && e.find("cannot be met against the native voxels") != std::string::npos &&
+        use != std::string::npos) {
+      const double unit = c.options.mm ? c.image.frame.min_spacing() : 1.0;
+      const double x = std::stod(e.substr(use + 16)) * unit;
+      require(x > std::min(c.options.h_im, c.options.h_mi), "refused a bound at or above the one it suggests",
+              e + " [" + c.describe() + "]");
+      MesherCase<D> raised = c;
+      raised.options.h_im = std::max(c.options.h_im, x);
+      raised.options.h_mi = std::max(c.options.h_mi, x);
+      return require_mesh_guarantees(raised, false);
+    }
+    die("make_mesh failed", e + " [" + c.describe() + "]");
   }
   require(r->verification.has_value(), "no verification report", c.describe());
   const CheckReport& v = *r->verification;
