@@ -3,6 +3,11 @@
 #include <gtest/gtest.h>
 #include <zlib.h>
 
+#include <sys/resource.h>
+
+#include <algorithm>
+#include <array>
+#include <bit>
 #include <cctype>
 #include <chrono>
 #include <cmath>
@@ -11,8 +16,11 @@
 #include <filesystem>
 #include <fstream>
 #include <numbers>
+#include <optional>
 #include <string>
 #include <vector>
+
+#include <fmt/format.h>
 
 #include "hord/image_io.hpp"
 #include "io/itk_write_raw.hpp"
@@ -24,6 +32,7 @@ using hord::io::RawImageSpec;
 using hord::io::RawPixel;
 using hord::io::RawType;
 using hord::test::tmp_path;
+using namespace std::string_literals;
 
 namespace {
 
@@ -705,6 +714,260 @@ TEST(BadInput, GarbageAndUnknownFiles) {
   EXPECT_EQ(read_label_image_3d(tmp_path("missing.inr")).error(), tmp_path("missing.inr") + ": no such file");
   fs::create_directories(tmp_path("folder.nii"));
   EXPECT_READ_ERROR(tmp_path("folder.nii"), "directory");
+}
+
+// ------------------------------------------- TIFF and MetaImage pre-checks --
+
+namespace {
+
+// One TIFF directory entry: `data` is the value's bytes (inline when 4 or
+// fewer, else stored after the pixels), unless `offset` is given: then that
+// offset is written as it is and nothing is stored.
+struct TiffEntry {
+  std::uint16_t tag, type;
+  std::uint32_t count;
+  std::string data;
+  std::optional<std::uint32_t> offset{};
+};
+
+TiffEntry tiff_short(std::uint16_t tag, std::uint16_t v) { return {tag, 3, 1, std::string{char(v & 255), char(v >> 8)}}; }
+TiffEntry tiff_long(std::uint16_t tag, std::uint32_t v) {
+  std::string d(4, '\0');
+  std::memcpy(d.data(), &v, 4);  // little endian, as on this machine (checked below)
+  return {tag, 4, 1, d};
+}
+TiffEntry tiff_text(std::uint16_t tag, const std::string& text_with_nul) {
+  return {tag, 2, static_cast<std::uint32_t>(text_with_nul.size()), text_with_nul};
+}
+
+// A little-endian TIFF with one page per element of `pages`: each 4 x 3
+// 8-bit grey pixels (values 0..11, one strip) with that element's directory
+// entries added; an entry with the tag of a standard one replaces it, and one
+// of type 0 removes it.
+std::vector<unsigned char> tiff_file(const std::vector<std::vector<TiffEntry>>& pages) {
+  static_assert(std::endian::native == std::endian::little);
+  std::vector<unsigned char> f = {'I', 'I', 42, 0, 8, 0, 0, 0};
+  auto put = [&f](const void* p, std::size_t k) {
+    const auto* b = static_cast<const unsigned char*>(p);
+    f.insert(f.end(), b, b + k);
+  };
+  for (std::size_t page = 0; page < pages.size(); ++page) {
+    std::vector<TiffEntry> e = {tiff_short(256, 4), tiff_short(257, 3), tiff_short(258, 8),
+                                tiff_short(259, 1), tiff_short(262, 1), tiff_long(273, 0),
+                                tiff_short(277, 1), tiff_short(278, 3), tiff_long(279, 12)};
+    for (const TiffEntry& x : pages[page]) {
+      std::erase_if(e, [&](const TiffEntry& d) { return d.tag == x.tag; });
+      if (x.type != 0) e.push_back(x);
+    }
+    std::stable_sort(e.begin(), e.end(), [](const TiffEntry& a, const TiffEntry& b) { return a.tag < b.tag; });
+    const auto start = static_cast<std::uint32_t>(f.size());
+    const auto pixels = static_cast<std::uint32_t>(start + 2 + 12 * e.size() + 4);
+    for (TiffEntry& t : e)
+      if (t.tag == 273 && t.type == 4 && t.count == 1 && !t.offset) std::memcpy(t.data.data(), &pixels, 4);
+    const auto count = static_cast<std::uint16_t>(e.size());
+    put(&count, 2);
+    std::string tail;  // out-of-line values, after the pixels
+    for (const TiffEntry& t : e) {
+      put(&t.tag, 2);
+      put(&t.type, 2);
+      put(&t.count, 4);
+      std::array<unsigned char, 4> value{};
+      if (t.offset) {
+        std::memcpy(value.data(), &*t.offset, 4);
+      } else if (t.data.size() <= 4) {
+        std::memcpy(value.data(), t.data.data(), t.data.size());
+      } else {
+        const auto at = static_cast<std::uint32_t>(pixels + 12 + tail.size());
+        std::memcpy(value.data(), &at, 4);
+        tail += t.data;
+      }
+      put(value.data(), 4);
+    }
+    const auto next_at = f.size();
+    const std::uint32_t none = 0;
+    put(&none, 4);
+    for (unsigned char v = 0; v < 12; ++v) f.push_back(v);
+    put(tail.data(), tail.size());
+    if (page + 1 < pages.size()) {
+      const auto next = static_cast<std::uint32_t>(f.size());
+      std::memcpy(f.data() + next_at, &next, 4);
+    }
+  }
+  return f;
+}
+
+std::vector<unsigned char> tiny_tiff(const std::vector<TiffEntry>& extra) { return tiff_file({extra}); }
+
+// Peak resident memory of this process so far, in MB.
+double peak_rss_mb() {
+  rusage u{};
+  getrusage(RUSAGE_SELF, &u);
+  return static_cast<double>(u.ru_maxrss) / 1024.0;  // kB on Linux
+}
+
+}  // namespace
+
+TEST(TiffPrecheck, TinyTiffWithTextTagsReads) {
+  // The control for the cases below: the crafted file is a valid TIFF, and
+  // text tags inline (4 bytes or fewer) and out of line pass the pre-check.
+  const std::string path = tmp_path("tiny.tif");
+  spit(path, tiny_tiff({tiff_text(269, "ab\0"s), tiff_text(270, "a label image\0"s),
+                        tiff_text(306, "2026:12:15 12:00:00\0"s)}));
+  auto r = read_label_image(path);
+  ASSERT_TRUE(r.ok()) << r.error();
+  ASSERT_TRUE(std::holds_alternative<Image2>(*r));
+  const auto& im = std::get<Image2>(*r);
+  EXPECT_EQ(im.dims, (IVec<2>{4, 3}));
+  for (std::size_t i = 0; i < 12; ++i) EXPECT_EQ(im.labels[i], i);
+}
+
+TEST(TiffPrecheck, HugeTextTagBeyondTheFileIsRefusedWithoutAllocating) {
+  // fuzz_image: a 230-byte TIFF whose DateTime claims 1667563535 characters
+  // at an offset beyond the file; the pre-check allocated (and zeroed) that
+  // much before noticing (1.9 GB of RSS and 23 s under ASan).
+  // (Peak RSS only grows: ctest runs each test in a process of its own, so
+  // `before` is that process's small baseline.)
+  const double before = peak_rss_mb();
+  for (const std::uint16_t tag : std::initializer_list<std::uint16_t>{306, 270, 29550}) {  // DateTime, ImageDescription, an unknown tag
+    SCOPED_TRACE(tag);
+    const std::string path = tmp_path("huge_text.tif");
+    spit(path, tiny_tiff({{tag, 2, 1667563535u, {}, 0x6e696f6fu}}));
+    EXPECT_READ_ERROR(path, fmt::format("text tag ({}) of 1667563535 bytes", tag));
+    EXPECT_READ_ERROR(path, "beyond the end of the file");
+  }
+  EXPECT_LT(peak_rss_mb() - before, 200.0) << "the refusal allocated the declared size";
+  // The boundary: a text value ending exactly at the end of the file is read;
+  // one byte more is beyond it.
+  auto file = tiny_tiff({tiff_text(270, "twelve chars\0"s)});
+  spit(tmp_path("last.tif"), file);
+  EXPECT_TRUE(read_label_image(tmp_path("last.tif")).ok());
+  const std::uint32_t at = static_cast<std::uint32_t>(file.size() - 13);
+  file = tiny_tiff({{270, 2, 14, {}, at}});
+  file.resize(at + 13, 0);  // the same file size, 13 bytes of text but a count of 14
+  spit(tmp_path("past.tif"), file);
+  EXPECT_READ_ERROR(tmp_path("past.tif"), "text tag (270) of 14 bytes");
+}
+
+TEST(TiffPrecheck, EmptyTextTagIsRefused) {
+  // fuzz_image (UBSan): a text tag of count 0 made the pre-check memcpy to
+  // the null data() of an empty vector. Empty, it has no NUL: refused.
+  const std::string path = tmp_path("empty_text.tif");
+  spit(path, tiny_tiff({{270, 2, 0, {}, 0}}));
+  EXPECT_READ_ERROR(path, "text tag (270) that is not NUL-terminated");
+}
+
+TEST(TiffPrecheck, DirectoryLongerThanTheFileIsRefused) {
+  auto file = tiny_tiff({});
+  file[8] = 0xff;  // 65535 entries in a file of 134 bytes
+  file[9] = 0xff;
+  spit(tmp_path("long_dir.tif"), file);
+  EXPECT_READ_ERROR(tmp_path("long_dir.tif"), "TIFF page 1 directory is cut off");
+}
+
+TEST(TiffPrecheck, StackPagesMustBeLaidOutAsTheFirst) {
+  // ITK 5.2 reads every page of a stack with the size and pixel format of
+  // page 1, into a row buffer sized for the page: a narrower page is read past
+  // (fuzz_image: a third page without ImageWidth, a heap overflow in
+  // TIFFImageIO::ReadGenericImage); other differences read the page's data as
+  // if it had page 1's format.
+  const TiffEntry page_type = tiff_long(254, 2);  // FILETYPE_PAGE, as ITK writes stacks
+  spit(tmp_path("stack.tif"), tiff_file({{page_type}, {page_type}, {page_type}}));
+  auto r = read_label_image(tmp_path("stack.tif"));
+  ASSERT_TRUE(r.ok()) << r.error();
+  ASSERT_TRUE(std::holds_alternative<Image3>(*r));
+  const auto& im = std::get<Image3>(*r);
+  EXPECT_EQ(im.dims, (IVec<3>{4, 3, 3}));
+  for (std::size_t i = 0; i < 36; ++i) EXPECT_EQ(im.labels[i], i % 12);
+  struct Case {
+    const char* name;
+    TiffEntry change;
+  };
+  for (const Case& c : {Case{"no width", {256, 0, 0, {}}}, Case{"narrower", tiff_short(256, 2)},
+                        Case{"shorter", tiff_short(257, 2)}, Case{"16 bits", tiff_short(258, 16)},
+                        Case{"2 samples", tiff_short(277, 2)}, Case{"photometric", tiff_short(262, 0)},
+                        Case{"signed", tiff_short(339, 2)}}) {
+    SCOPED_TRACE(c.name);
+    std::string name = c.name;
+    std::replace(name.begin(), name.end(), ' ', '_');
+    const std::string path = tmp_path("stack_" + name + ".tif");
+    spit(path, tiff_file({{page_type}, {page_type}, {page_type, c.change}}));
+    EXPECT_READ_ERROR(path, "corrupt TIFF stack: page 3 (");
+    EXPECT_READ_ERROR(path, "differs from page 1 (4 x 3, 1 sample(s) of 8 bits");
+  }
+}
+
+TEST(TiffPrecheck, StackSlicesMustMatchThePagesItsReaderReads) {
+  // ITK 5.2 counts the slices as the pages with SubFileType 0 (if any), and
+  // reads page k into slice k for every page but reduced-resolution images
+  // and masks, which it skips: other mixtures write past the slices.
+  const TiffEntry full = tiff_long(254, 0), reduced = tiff_long(254, 1), mask = tiff_long(254, 4);
+  spit(tmp_path("thumbnail_last.tif"), tiff_file({{full}, {full}, {reduced, tiff_short(256, 2)}}));
+  auto r = read_label_image(tmp_path("thumbnail_last.tif"));  // skipped at the end: fine
+  ASSERT_TRUE(r.ok()) << r.error();
+  EXPECT_EQ(std::get<Image3>(*r).dims, (IVec<3>{4, 3, 2}));
+  spit(tmp_path("thumbnail_first.tif"), tiff_file({{reduced}, {full}, {full}}));
+  EXPECT_READ_ERROR(tmp_path("thumbnail_first.tif"), "page 1 is a reduced-resolution image or a mask, before");
+  spit(tmp_path("mask_between.tif"), tiff_file({{full}, {mask}, {full}}));
+  EXPECT_READ_ERROR(tmp_path("mask_between.tif"), "page 2 is a reduced-resolution image or a mask, before");
+  spit(tmp_path("unmarked.tif"), tiff_file({{full}, {}, {full}}));
+  EXPECT_READ_ERROR(tmp_path("unmarked.tif"), "2 of its 3 pages are marked as full images (SubFileType 0), 1 are not");
+  spit(tmp_path("all_unmarked.tif"), tiff_file({{}, {}}));  // no SubFileType at all: 2 slices
+  r = read_label_image(tmp_path("all_unmarked.tif"));
+  ASSERT_TRUE(r.ok()) << r.error();
+  EXPECT_EQ(std::get<Image3>(*r).dims, (IVec<3>{4, 3, 2}));
+}
+
+TEST(MetaImagePrecheck, CompressedDataFailingItsChecksumIsRefused) {
+  // fuzz_image: a deflate stream that decodes to the whole image but fails
+  // its Adler-32 check; MetaIO prints "Uncompress failed" and keeps the
+  // corrupt voxels, so a label image would read with wrong labels.
+  std::vector<std::uint16_t> v(6 * 5 * 4);
+  for (std::size_t i = 0; i < v.size(); ++i) v[i] = static_cast<std::uint16_t>((i * 37) % 11);
+  const std::string good = tmp_path("zip_good.mha");
+  write_raw(good, {6, 5, 4}, v, RawPixel::scalar, 1, true);
+  auto r = read_label_image(good);
+  ASSERT_TRUE(r.ok()) << r.error();
+  EXPECT_TRUE(std::get<Image3>(*r).labels == std::vector<Label>(v.begin(), v.end()));
+  auto bytes = slurp(good);
+  ASSERT_GT(bytes.size(), 4u);
+  bytes.back() ^= 0x01;  // the last byte of the stream's checksum (the data is LOCAL, at the end)
+  spit(tmp_path("zip_bad_check.mha"), bytes);
+  EXPECT_READ_ERROR(tmp_path("zip_bad_check.mha"), "corrupt compressed voxel data in the file: zlib: incorrect data check");
+}
+
+TEST(MetaImagePrecheck, EmptyDataFileNameIsRefused) {
+  // fuzz_image: "ElementDataFile =\0\0OCAL" is an empty name for MetaIO,
+  // which then opened the header's folder as the data file and allocated
+  // tellg() of the failed stream, (size_t)-1 bytes ("out of memory"; a crash
+  // under ASan).
+  const std::string head = "ObjectType = Image\nNDims = 2\nDimSize = 4 3\nElementType = MET_UCHAR\n"
+                           "CompressedData = True\nElementDataFile =";
+  for (const std::string& tail : {"\0\0OCAL\n"s, "   \n"s, "\n"s}) {
+    SCOPED_TRACE(tail.size());
+    spit(tmp_path("no_data_file.mha"), head + tail + std::string(12, 'x'));
+    EXPECT_READ_ERROR(tmp_path("no_data_file.mha"), "corrupt MetaImage header: ElementDataFile names no file");
+  }
+}
+
+TEST(NiftiPrecheck, AbsurdSformEntryIsRefused) {
+  // fuzz_image: a finite sform with entries near FLT_MAX; ITK 5.2 takes the
+  // 4 x 4 sform apart with vnl_svd<float>, which then never returns (srow_x =
+  // 4.7e27 0 0 1.7e38 is enough: above FLT_MAX / 2 its sums overflow).
+  auto nii = small_nifti(tmp_path("sform_ok.nii"));  // sform_code 1
+  std::int16_t sform_code;
+  std::memcpy(&sform_code, nii.data() + 254, 2);
+  ASSERT_GT(sform_code, 0);
+  ASSERT_TRUE(read_label_image(tmp_path("sform_ok.nii")).ok());
+  for (const float big : {1.7070940e38f, 3e38f, 1e31f}) {
+    SCOPED_TRACE(big);
+    auto bad = nii;
+    const float row[4] = {4.7275372e27f, 0, 0, big};
+    std::memcpy(bad.data() + 280, row, sizeof row);
+    spit(tmp_path("sform_huge.nii"), bad);
+    EXPECT_READ_ERROR(tmp_path("sform_huge.nii"),
+                      fmt::format("corrupt NIfTI header: the sform (srow_x, srow_y, srow_z) has an absurd entry {:g} "
+                                  "(beyond +-1e30)", big));
+  }
 }
 
 TEST(BadInput, ZeroDimension) {

@@ -87,10 +87,20 @@ void nifti_precheck(const std::string& path, bool gzip, std::int64_t max_voxels)
   else if (d0s >= 1 && d0s <= 7) order = true;
   else if (d0 == 0 && get<std::int32_t>(h.data(), false) == static_cast<std::int32_t>(kHeaderSize)) order = false;
   else if (d0 == 0 && get<std::int32_t>(h.data(), true) == static_cast<std::int32_t>(kHeaderSize)) order = true;
+  // Finite is not enough: ITK takes the 4 x 4 sform apart with vnl_svd<float>,
+  // which never returns once an entry is beyond about FLT_MAX / 2 (1.7e38;
+  // sums overflow inside it; found by fuzz_image). 1e30 leaves room for that,
+  // and no image is 1e30 mm across.
+  constexpr double kSformLimit = 1e30;
   if (order && h[344] == 'n' && get<std::int16_t>(h.data() + 254, *order) > 0)
-    for (int k = 0; k < 12; ++k)
-      if (!std::isfinite(get<float>(h.data() + 280 + 4 * k, *order)))
+    for (int k = 0; k < 12; ++k) {
+      const float v = get<float>(h.data() + 280 + 4 * k, *order);
+      if (!std::isfinite(v))
         throw Failure("corrupt NIfTI header: the sform (srow_x, srow_y, srow_z) has non-finite entries");
+      if (std::abs(v) > kSformLimit)
+        throw Failure(fmt::format("corrupt NIfTI header: the sform (srow_x, srow_y, srow_z) has an absurd entry "
+                                  "{:g} (beyond +-1e30)", v));
+    }
   // niftilib sizes its read by bitpix, ITK its copy by the datatype: a
   // mismatch overflows ITK's buffer (found by fuzz_image, magic "n+3").
   if (order && h[344] == 'n') {
@@ -108,9 +118,14 @@ void nifti_precheck(const std::string& path, bool gzip, std::int64_t max_voxels)
     const auto hsize = get<std::int32_t>(h.data(), sw);
     if (hsize == static_cast<std::int32_t>(kHeader2Size) && got >= static_cast<int>(kHeader2Size) &&
         get<std::int32_t>(h.data() + 348, sw) > 0) {  // NIfTI-2: sform_code, then double srow_x/y/z at 400
-      for (int k = 0; k < 12; ++k)
-        if (!std::isfinite(get<double>(h.data() + 400 + 8 * k, sw)))
+      for (int k = 0; k < 12; ++k) {
+        const double v = get<double>(h.data() + 400 + 8 * k, sw);
+        if (!std::isfinite(v))
           throw Failure("corrupt NIfTI-2 header: the sform (srow_x, srow_y, srow_z) has non-finite entries");
+        if (std::abs(v) > kSformLimit)  // ITK keeps it as float: beyond FLT_MAX it is infinite
+          throw Failure(fmt::format("corrupt NIfTI-2 header: the sform (srow_x, srow_y, srow_z) has an absurd "
+                                    "entry {:g} (beyond +-1e30)", v));
+      }
     }
   }
 
@@ -224,8 +239,11 @@ std::uintmax_t named_data_file_size(const std::string& header_path, const std::s
 namespace {
 
 // Inflates (and discards) `length` bytes of compressed voxel data at `offset`
-// the way MetaIO does (zlib or gzip header) until `bytes` come out: MetaIO 5.2
-// loops forever on a stream that is corrupt or ends early (found by fuzz_image).
+// the way MetaIO does (zlib or gzip header): MetaIO 5.2 loops forever on a
+// stream that is corrupt or ends early (found by fuzz_image). The image needs
+// `bytes`; past them the stream is inflated on to its end, so that its
+// checksum is verified too: MetaIO only prints "Uncompress failed" on a
+// checksum error and keeps the (corrupt) voxels (found by fuzz_image).
 void check_inflates(const std::string& file, std::uintmax_t offset, std::uintmax_t length, std::uintmax_t bytes,
                     const std::string& where) {
   std::ifstream in(file, std::ios::binary);
@@ -234,8 +252,8 @@ void check_inflates(const std::string& file, std::uintmax_t offset, std::uintmax
   if (inflateInit2(&z, 15 + 32) != Z_OK) throw Failure("zlib: cannot initialise");
   std::vector<unsigned char> ibuf(std::size_t(1) << 16), obuf(std::size_t(1) << 16);
   std::uintmax_t left = length, produced = 0;
-  bool corrupt = false;
-  while (produced < bytes) {
+  std::string error;  // zlib's complaint, when it has one
+  for (;;) {
     if (z.avail_in == 0 && left > 0) {
       const auto n = static_cast<std::streamsize>(std::min<std::uintmax_t>(left, ibuf.size()));
       in.read(reinterpret_cast<char*>(ibuf.data()), n);
@@ -253,15 +271,18 @@ void check_inflates(const std::string& file, std::uintmax_t offset, std::uintmax
     produced += out_made;
     if (rc == Z_STREAM_END) break;
     if (rc != Z_OK && rc != Z_BUF_ERROR) {
-      corrupt = true;
+      error = z.msg ? z.msg : fmt::format("error {}", rc);
       break;
     }
     if (out_made == 0 && z.avail_in == in_before && (z.avail_in > 0 || left == 0)) break;  // no progress
   }
   inflateEnd(&z);
+  if (!error.empty())
+    throw Failure(fmt::format("corrupt compressed voxel data in {}: zlib: {} (after {} bytes; the image needs {})",
+                              where, error, produced, bytes));
   if (produced < bytes)
-    throw Failure(fmt::format("{} compressed voxel data: {} bytes decompress from {}, the image needs {}",
-                              corrupt ? "corrupt" : "truncated", produced, where, bytes));
+    throw Failure(fmt::format("truncated compressed voxel data: {} bytes decompress from {}, the image needs {}",
+                              produced, where, bytes));
 }
 
 }  // namespace
@@ -325,6 +346,10 @@ std::optional<std::uintmax_t> metaimage_precheck(const std::string& path, std::i
     } else if (key == "headersize") {
       vs >> header_size;
     } else if (key == "elementdatafile") {
+      // An empty name (or one a NUL ends at once) makes MetaIO open the
+      // header's folder as the data file; the size it then takes, tellg() of
+      // a stream that failed (-1), is allocated (found by fuzz_image).
+      if (val.empty()) throw Failure("corrupt MetaImage header: ElementDataFile names no file");
       data_file = val;
       data_at = pos;
       break;
@@ -379,6 +404,62 @@ std::optional<std::uintmax_t> metaimage_precheck(const std::string& path, std::i
 
 // ------------------------------------------------------------------ TIFF --
 
+namespace {
+
+// What ITK 5.2 takes from a TIFF page to read it (libtiff's defaults when a
+// tag is absent).
+struct TiffPage {
+  std::uintmax_t width = 0, length = 0, bits = 1, samples = 1, planar = 1, sample_format = 1;
+  std::optional<std::uintmax_t> photometric, subfile_type;
+  bool tiled = false;
+  // Reduced-resolution images and masks, which ITK skips in a stack.
+  bool ignored() const { return subfile_type && (*subfile_type & 5) != 0; }
+  std::string describe() const {
+    return fmt::format("{} x {}, {} sample(s) of {} bits, format {}, planar {}, photometric {}{}", width, length,
+                       samples, bits, sample_format, planar, photometric ? std::to_string(*photometric) : "none",
+                       tiled ? ", tiled" : "");
+  }
+  bool same_layout(const TiffPage& o) const {
+    return width == o.width && length == o.length && bits == o.bits && samples == o.samples && planar == o.planar &&
+           sample_format == o.sample_format && photometric == o.photometric && tiled == o.tiled;
+  }
+};
+
+// ITK 5.2 (TIFFReaderInternal::Initialize, TIFFImageIO::ReadVolume) reads a
+// TIFF of several pages as a stack. It counts the slices as the pages whose
+// SubFileType is 0 (when there are any; else all the pages it does not skip),
+// then reads page k, for every page it does not skip, into slice k of that
+// buffer, with the size and pixel format of page 1 into a row buffer sized for
+// page k. So a stack must have exactly one slice per page read, the skipped
+// pages last, and every page read laid out as page 1; otherwise ITK reads or
+// writes past its buffers (a page without ImageWidth: a heap overflow, found
+// by fuzz_image).
+void check_tiff_stack(const std::vector<TiffPage>& pages) {
+  if (pages.size() < 2) return;
+  std::size_t subfiles = 0, ignored = 0;
+  for (const TiffPage& p : pages) {
+    if (p.subfile_type && *p.subfile_type == 0) ++subfiles;
+    if (p.ignored()) ++ignored;
+  }
+  const std::size_t kept = pages.size() - ignored;
+  if (kept < 2) return;  // read as one 2D image: the first page
+  if (subfiles > 0 && subfiles != kept)
+    throw Failure(fmt::format("corrupt TIFF stack: {} of its {} pages are marked as full images (SubFileType 0), "
+                              "{} are not (ITK would read {} pages into {} slices)",
+                              subfiles, kept, kept - subfiles, kept, subfiles));
+  for (std::size_t k = 0; k < kept; ++k)
+    if (pages[k].ignored())
+      throw Failure(fmt::format("unsupported TIFF stack: page {} is a reduced-resolution image or a mask, before "
+                                "the last full page (ITK reads such stacks past their end)", k + 1));
+  for (std::size_t k = 1; k < kept; ++k)
+    if (!pages[k].same_layout(pages[0]))
+      throw Failure(fmt::format("corrupt TIFF stack: page {} ({}) differs from page 1 ({}); every page of a stack "
+                                "must have the size and pixel format of the first", k + 1, pages[k].describe(),
+                                pages[0].describe()));
+}
+
+}  // namespace
+
 void tiff_precheck(const std::string& path) {
   std::ifstream in(path, std::ios::binary);
   if (!in) return;
@@ -415,6 +496,8 @@ void tiff_precheck(const std::string& path) {
     return out;
   };
 
+  std::vector<TiffPage> pages;
+
   std::uintmax_t ifd = get<std::uint32_t>(hdr + 4, swap);
   std::set<std::uintmax_t> seen;
   for (int page = 1; ifd != 0; ++page) {
@@ -424,13 +507,19 @@ void tiff_precheck(const std::string& path) {
       throw Failure(fmt::format("file is truncated: TIFF page {} (directory at byte {}) lies beyond the end of "
                                 "the file ({} bytes)", page, ifd, fsize));
     const auto n = get<std::uint16_t>(cnt, swap);
-    std::vector<unsigned char> entries(std::size_t(n) * 12 + 4);
+    const std::uintmax_t dir_bytes = std::uintmax_t(n) * 12 + 4;
+    if (dir_bytes > fsize - ifd - 2)
+      throw Failure(fmt::format("file is truncated: TIFF page {} directory is cut off", page));
+    std::vector<unsigned char> entries(dir_bytes);
     if (!read_at(ifd + 2, entries.data(), entries.size()))
       throw Failure(fmt::format("file is truncated: TIFF page {} directory is cut off", page));
     std::vector<std::uintmax_t> offsets, counts;
+    TiffPage& pg = pages.emplace_back();
+    std::set<std::uint16_t> tags;  // libtiff ignores all but the first entry of a tag
     for (std::size_t e = 0; e < n; ++e) {
       const unsigned char* entry = entries.data() + 12 * e;
       const auto tag = get<std::uint16_t>(entry, swap);
+      const bool first = tags.insert(tag).second;
       // DateTime is 20 ASCII bytes by the standard; libtiff keeps a shorter
       // one as it is, and ITK 5.2 then copies 20 bytes out of it (a heap
       // overflow, found by fuzz_image).
@@ -438,24 +527,52 @@ void tiff_precheck(const std::string& path) {
         throw Failure(fmt::format("corrupt TIFF: page {} has a DateTime tag that is not 20 characters", page));
       // ITK 5.2 strlen()s every ASCII tag, and libtiff keeps those of unknown
       // tags as they are: one without a NUL is read past (found by fuzz_image).
+      // The count and offset are checked against the file before anything is
+      // allocated: a 230-byte file declaring a DateTime of 1.67e9 characters
+      // made this check allocate (and zero) 1.67 GB (found by fuzz_image).
       if (get<std::uint16_t>(entry + 2, swap) == 2) {
-        const auto count = get<std::uint32_t>(entry + 4, swap);
+        const std::uintmax_t count = get<std::uint32_t>(entry + 4, swap);
+        const std::uintmax_t at = get<std::uint32_t>(entry + 8, swap);
+        if (count > 4 && (count > fsize || at > fsize - count))
+          throw Failure(fmt::format("file is truncated: TIFF page {} has a text tag ({}) of {} bytes at byte {}, "
+                                    "beyond the end of the file ({} bytes)", page, tag, count, at, fsize));
         std::vector<unsigned char> text(count);
-        if (count <= 4) std::memcpy(text.data(), entry + 8, count);
-        else if (count > fsize || !read_at(get<std::uint32_t>(entry + 8, swap), text.data(), count))
-          throw Failure(fmt::format("file is truncated: TIFF page {} has a text tag beyond the end of the file", page));
-        if (count == 0 || std::find(text.begin(), text.end(), 0) == text.end())
+        if (count > 4 && !read_at(at, text.data(), count))
+          throw Failure(fmt::format("file is truncated: TIFF page {} has a text tag ({}) beyond the end of the "
+                                    "file", page, tag));
+        // (Nothing copied for count 0: data() is null then; UBSan, found by fuzz_image.)
+        if (count > 0 && count <= 4) std::memcpy(text.data(), entry + 8, count);
+        if (std::find(text.begin(), text.end(), 0) == text.end())  // also when empty
           throw Failure(fmt::format("corrupt TIFF: page {} has a text tag ({}) that is not NUL-terminated", page, tag));
       }
+      if (!first) continue;
       if (tag == 273 || tag == 324) offsets = tag_values(entry);
       if (tag == 279 || tag == 325) counts = tag_values(entry);
+      if (tag == 322 || tag == 323 || tag == 324 || tag == 325) pg.tiled = true;
+      const auto value = [&] {  // the first value of a SHORT or LONG tag
+        const auto v = tag_values(entry);
+        return v.empty() ? std::optional<std::uintmax_t>() : v.front();
+      };
+      switch (tag) {
+        case 254: pg.subfile_type = value(); break;
+        case 256: pg.width = value().value_or(0); break;
+        case 257: pg.length = value().value_or(0); break;
+        case 258: pg.bits = value().value_or(1); break;
+        case 262: pg.photometric = value(); break;
+        case 277: pg.samples = value().value_or(1); break;
+        case 284: pg.planar = value().value_or(1); break;
+        case 339: pg.sample_format = value().value_or(1); break;
+        default: break;
+      }
     }
     for (std::size_t k = 0; k < std::min(offsets.size(), counts.size()); ++k)
       if (offsets[k] + counts[k] > fsize)
         throw Failure(fmt::format("file is truncated: TIFF page {} data (bytes {}..{}) lies beyond the end of the "
                                   "file ({} bytes)", page, offsets[k], offsets[k] + counts[k], fsize));
     ifd = get<std::uint32_t>(entries.data() + 12 * std::size_t(n), swap);
+    if (pages.size() > 65535) throw Failure("TIFF with more than 65535 pages is not supported");
   }
+  check_tiff_stack(pages);
 }
 
 // ------------------------------------------------------------------- PNG --
