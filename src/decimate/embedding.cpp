@@ -72,11 +72,30 @@ void OuterBoundary::build(const State& s, int root_level, std::int32_t cell, Fac
   }
 }
 
+// A face's box inside cell c, packed in 27 bits: per axis the box clamped
+// to the cell, relative to the cell's low corner (4 bits each for lo and hi,
+// cells are at most 8 half voxels), and whether the box reaches below the cell.
+std::int32_t OuterBoundary::pack_box(const L3& lo, const L3& hi, std::size_t c) const {
+  const std::int32_t o[3] = {static_cast<std::int32_t>(c % static_cast<std::size_t>(per_axis_)) * cell_,
+                             static_cast<std::int32_t>((c / static_cast<std::size_t>(per_axis_)) % static_cast<std::size_t>(per_axis_)) * cell_,
+                             static_cast<std::int32_t>(c / (static_cast<std::size_t>(per_axis_) * static_cast<std::size_t>(per_axis_))) * cell_};
+  std::uint32_t bits = 0;
+  for (int k = 0; k < 3; ++k) {
+    const std::uint32_t l = static_cast<std::uint32_t>(std::clamp(lo[k] - o[k], 0, cell_));
+    const std::uint32_t h = static_cast<std::uint32_t>(std::clamp(hi[k] - o[k], 0, cell_));
+    const std::uint32_t below = lo[k] < o[k] ? 1u : 0u;
+    bits |= (l | h << 4 | below << 8) << (9 * k);
+  }
+  return static_cast<std::int32_t>(bits);
+}
+
 void OuterBoundary::insert(const State& s, const TriKey& t, std::vector<std::size_t>* dirty) {
+  L3 lo = s.pts[static_cast<std::size_t>(t.a)], hi = lo;
+  for (auto v : {t.b, t.c})
+    for (int k = 0; k < 3; ++k)
+      lo[k] = std::min(lo[k], s.pts[static_cast<std::size_t>(v)][k]), hi[k] = std::max(hi[k], s.pts[static_cast<std::size_t>(v)][k]);
   for_cells(s, t, [&](std::size_t c) {
-    cells_.add(c, t.a);
-    cells_.add(c, t.b);
-    cells_.add(c, t.c);
+    for (auto x : {t.a, t.b, t.c, pack_box(lo, hi, c)}) cells_.add(c, x);
     if (dirty) dirty->push_back(c);
   });
 }
@@ -86,13 +105,18 @@ void OuterBoundary::compact(const State& s, std::vector<std::size_t>& cells) {
   const Region all;
   tbb::parallel_for(std::size_t(0), cells.size(), [&](std::size_t i) {
     const std::size_t c = cells[i];
-    std::vector<TriKey> keep;
-    for (const std::int32_t* it = cells_.begin(c); it + 3 <= cells_.end(c); it += 3) {
+    std::vector<std::array<std::int32_t, kRecord>> keep;
+    for (const std::int32_t* it = cells_.begin(c); it + kRecord <= cells_.end(c); it += kRecord) {
+      std::array<std::int32_t, kRecord> rec;
+      std::copy(it, it + kRecord, rec.begin());
       const TriKey t{it[0], it[1], it[2]};
-      if (std::find(keep.begin(), keep.end(), t) == keep.end() && is_outer(s, t, all) == Tri::yes) keep.push_back(t);
+      if (std::find_if(keep.begin(), keep.end(), [&](const auto& k) { return k[0] == t.a && k[1] == t.b && k[2] == t.c; }) == keep.end() &&
+          is_outer(s, t, all) == Tri::yes)
+        keep.push_back(rec);
     }
     cells_.clear(c);
-    for (const auto& t : keep) cells_.add(c, t.a), cells_.add(c, t.b), cells_.add(c, t.c);
+    for (const auto& rec : keep)
+      for (auto x : rec) cells_.add(c, x);
   });
 }
 
@@ -119,30 +143,30 @@ Tri OuterBoundary::clash(const State& s, const TriKey& t, std::int32_t dying, co
       tlo[k] = std::min(tlo[k], s.pts[static_cast<std::size_t>(v)][k]), thi[k] = std::max(thi[k], s.pts[static_cast<std::size_t>(v)][k]);
   for_cells(s, t, [&](std::size_t c) {
     if (out == Tri::yes) return;
+    // t's box relative to the cell's low corner.
+    const std::int32_t o3[3] = {static_cast<std::int32_t>(c % static_cast<std::size_t>(per_axis_)) * cell_,
+                                static_cast<std::int32_t>((c / static_cast<std::size_t>(per_axis_)) % static_cast<std::size_t>(per_axis_)) * cell_,
+                                static_cast<std::int32_t>(c / (static_cast<std::size_t>(per_axis_) * static_cast<std::size_t>(per_axis_))) * cell_};
+    std::int32_t rlo[3], rhi[3];
+    bool t_below[3];
+    for (int k = 0; k < 3; ++k) rlo[k] = tlo[k] - o3[k], rhi[k] = thi[k] - o3[k], t_below[k] = rlo[k] < 0;
     const std::int32_t* it = cells_.begin(c);
     const std::int32_t* end = cells_.end(c);
-    for (; it + 3 <= end; it += 3) {
+    for (; it + kRecord <= end; it += kRecord) {
+      // Boxes first (o's is stored with it: no gathering of far points). The
+      // clamped boxes overlap inside the cell iff the true ones do; the pair is
+      // tested once, in the cell holding the low corner of the overlap: not
+      // here if, along some axis, both boxes reach below the cell.
+      const std::uint32_t bits = static_cast<std::uint32_t>(it[3]);
+      bool skip = false;
+      for (int k = 0; k < 3 && !skip; ++k) {
+        const std::uint32_t f = bits >> (9 * k);
+        const std::int32_t l = static_cast<std::int32_t>(f & 15u), h = static_cast<std::int32_t>((f >> 4) & 15u);
+        skip = h < rlo[k] || l > rhi[k] || (t_below[k] && (f >> 8 & 1u));
+      }
+      if (skip) continue;
       const TriKey o{it[0], it[1], it[2]};
       if (o.a == dying || o.b == dying || o.c == dying) continue;
-      bool apart = false;  // boxes first: most candidates are far
-      for (int k = 0; k < 3 && !apart; ++k) {
-        const std::int32_t lo = std::min({s.pts[static_cast<std::size_t>(o.a)][k], s.pts[static_cast<std::size_t>(o.b)][k], s.pts[static_cast<std::size_t>(o.c)][k]});
-        const std::int32_t hi = std::max({s.pts[static_cast<std::size_t>(o.a)][k], s.pts[static_cast<std::size_t>(o.b)][k], s.pts[static_cast<std::size_t>(o.c)][k]});
-        apart = hi < tlo[k] || lo > thi[k];
-      }
-      if (apart) continue;
-      {
-        // Test each face once: in the cell holding the low corner of the
-        // overlap of its box with t's (the first such cell visited).
-        L3 olo{};
-        for (int k = 0; k < 3; ++k)
-          olo[k] = std::max(tlo[k], std::min({s.pts[static_cast<std::size_t>(o.a)][k], s.pts[static_cast<std::size_t>(o.b)][k],
-                                              s.pts[static_cast<std::size_t>(o.c)][k]}));
-        const std::size_t home = static_cast<std::size_t>(olo[0] / cell_) +
-                                 static_cast<std::size_t>(per_axis_) * (static_cast<std::size_t>(olo[1] / cell_) +
-                                                                        static_cast<std::size_t>(per_axis_) * static_cast<std::size_t>(olo[2] / cell_));
-        if (home != c) continue;
-      }
       const std::array<std::int32_t, 3> tv{t.a, t.b, t.c}, ov{o.a, o.b, o.c};
       int shared = 0;
       std::int32_t sv = -1;
@@ -180,67 +204,67 @@ Tri OuterBoundary::clash(const State& s, const TriKey& t, std::int32_t dying, co
 }
 
 bool no_fold(const State& s, std::int32_t a, std::int32_t b, const Star& sa) {
-  auto after = [&](std::int32_t t) {  // vertices of tet t after the collapse, or nullopt if it dies
+  // The edges of the moved tetrahedra, after the collapse.
+  thread_local std::vector<std::pair<std::int32_t, std::int32_t>> edges;
+  edges.clear();
+  for (auto t : sa.tets) {
     std::array<std::int32_t, 4> c = s.tets[static_cast<std::size_t>(t)];
-    const bool has_a = std::find(c.begin(), c.end(), a) != c.end(), has_b = std::find(c.begin(), c.end(), b) != c.end();
-    if (has_a && has_b) return std::optional<std::array<std::int32_t, 4>>{};
+    if (s.has(t, b)) continue;  // it dies
     for (auto& v : c)
       if (v == a) v = b;
-    return std::optional<std::array<std::int32_t, 4>>{c};
-  };
-  std::vector<std::pair<std::int32_t, std::int32_t>> edges;
-  for (auto t : sa.tets) {
-    auto c = after(t);
-    if (!c) continue;
     for (int i = 0; i < 4; ++i)
       for (int j = i + 1; j < 4; ++j) {
-        const std::int32_t x = (*c)[static_cast<std::size_t>(i)], y = (*c)[static_cast<std::size_t>(j)];
+        const std::int32_t x = c[static_cast<std::size_t>(i)], y = c[static_cast<std::size_t>(j)];
         edges.emplace_back(std::min(x, y), std::max(x, y));
       }
   }
   sort_unique(edges);
-  std::vector<std::int32_t> around, ov;
+  std::array<std::int32_t, 64> ov{};
   for (const auto& [p, q] : edges) {
-    // Tets around (p, q) after the collapse: from p's list, plus a's moved ones if p or q is b.
-    around.clear();
-    auto collect = [&](std::int32_t v) {
-      for (const std::int32_t* it = s.inc.begin(static_cast<std::size_t>(v)); it != s.inc.end(static_cast<std::size_t>(v)); ++it)
-        if (s.alive[static_cast<std::size_t>(*it)]) around.push_back(*it);
-    };
-    collect(p == a ? b : p);
-    if (p == b || q == b) collect(a);
-    sort_unique(around);
+    // The tetrahedra around (p, q) after the collapse: every one holds the end
+    // that is not b (neither end is a), so that end's list has them all, once;
+    // those holding a are moved to b, those holding a and b die.
+    const std::int32_t w = p == b ? q : p;
     double sum = 0;
-    ov.clear();
-    int n = 0;
-    for (auto t : around) {
-      auto c = after(t);
-      if (!c) continue;
-      if (std::find(c->begin(), c->end(), p) == c->end() || std::find(c->begin(), c->end(), q) == c->end()) continue;
+    int n = 0, m = 0;
+    bool overflow = false;
+    for (const std::int32_t* it = s.inc.begin(static_cast<std::size_t>(w)); it != s.inc.end(static_cast<std::size_t>(w)); ++it) {
+      const std::int32_t t = *it;
+      if (!s.alive[static_cast<std::size_t>(t)]) continue;
+      std::array<std::int32_t, 4> c = s.tets[static_cast<std::size_t>(t)];
+      bool has_a = false, has_b = false;
+      for (auto v : c) has_a |= v == a, has_b |= v == b;
+      if (has_a && has_b) continue;
+      for (auto& v : c)
+        if (v == a) v = b;
+      if (std::find(c.begin(), c.end(), p) == c.end() || std::find(c.begin(), c.end(), q) == c.end()) continue;
       std::int32_t o[2];
       int k = 0;
-      for (auto v : *c)
+      for (auto v : c)
         if (v != p && v != q) o[k++] = v;
       // Dihedral angle at edge pq between the faces (p,q,o0) and (p,q,o1).
       const auto& P = s.u[static_cast<std::size_t>(p)];
       const auto& Q = s.u[static_cast<std::size_t>(q)];
       const auto e = geom::sub<3>(Q, P);
       auto perp = [&](std::int32_t v) {
-        auto w = geom::sub<3>(s.u[static_cast<std::size_t>(v)], P);
-        const double f = geom::dot<3>(w, e) / geom::dot<3>(e, e);
-        for (int x = 0; x < 3; ++x) w[x] -= f * e[x];
-        return w;
+        auto x = geom::sub<3>(s.u[static_cast<std::size_t>(v)], P);
+        const double f = geom::dot<3>(x, e) / geom::dot<3>(e, e);
+        for (int d = 0; d < 3; ++d) x[d] -= f * e[d];
+        return x;
       };
       const auto w0 = perp(o[0]), w1 = perp(o[1]);
       const auto cr = geom::cross(w0, w1);
       sum += std::atan2(std::sqrt(geom::dot<3>(cr, cr)), geom::dot<3>(w0, w1));
-      ov.push_back(o[0]);
-      ov.push_back(o[1]);
+      for (auto v : o) {
+        if (std::find(ov.begin(), ov.begin() + m, v) != ov.begin() + m) continue;
+        if (m == static_cast<int>(ov.size())) overflow = true;
+        else ov[static_cast<std::size_t>(m++)] = v;
+      }
       ++n;
     }
+    if (overflow) return false;  // more than 64 faces around one edge: refuse, conservatively
     // Faces around the edge = distinct opposite vertices; a closed cycle has as many as tets.
-    sort_unique(ov);
-    const bool interior = static_cast<int>(ov.size()) == n;
+    const bool interior = m == n;
     const double two_pi = 2 * std::numbers::pi;
     if (interior ? std::abs(sum - two_pi) > 1e-6 : sum > two_pi - 1e-9) return false;
   }

@@ -33,12 +33,17 @@ class OuterBoundary {
   // edges (faces holding `dying` excluded)? yes = clash.
   Tri clash(const State& s, const TriKey& t, std::int32_t dying, const Region& r) const;
   std::int32_t cell_size() const { return cell_; }
+  std::size_t bytes() const { return cells_.bytes(); }
 
  private:
   template <class F>
   void for_cells(const State& s, const TriKey& t, F&& f) const;
+  // Per face: its vertices, then its box packed relative to the cell
+  // (pack_box), so the box test reads the cell's own list, not far points.
+  static constexpr int kRecord = 4;
+  std::int32_t pack_box(const L3& lo, const L3& hi, std::size_t c) const;
   std::int32_t cell_ = 8, per_axis_ = 1;
-  VertexLists cells_;  // cell -> vertex triples
+  VertexLists cells_;  // cell -> records
 };
 
 // After the collapse, the tetrahedra around every edge of the moved ones turn
