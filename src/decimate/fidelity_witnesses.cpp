@@ -138,29 +138,55 @@ void FidelityWitnesses::setup(const State& s, const detail::FidelityReference<3>
     for (std::int32_t l : {static_cast<std::int32_t>(f.below), static_cast<std::int32_t>(f.above)})
       if (is_material(l)) faces_of_material[l].push_back(static_cast<std::int32_t>(i));
   }
-  for (const auto& [l, ids] : faces_of_material)
-    image_[l].build(ref.faces, ids, ref.grid.dims, ref.scale, &ref.grid, static_cast<Label>(l), background);
-  // The boundary triangles of each material in the filled mesh.
+  // The materials are independent: their targets, and below their witnesses,
+  // are built in parallel, then committed in label order (deterministic).
+  std::vector<std::pair<std::int32_t, const std::vector<std::int32_t>*>> mats;
+  for (const auto& [l, ids] : faces_of_material) mats.emplace_back(l, &ids);
+  std::vector<detail::engine::FaceTargets<3>*> targets;
+  for (const auto& [l, ids] : mats) targets.push_back(&image_[l]);
+  tbb::parallel_for(std::size_t(0), mats.size(), [&](std::size_t m) {
+    targets[m]->build(ref.faces, *mats[m].second, ref.grid.dims, ref.scale, &ref.grid, static_cast<Label>(mats[m].first), background);
+  });
+  // The boundary triangles of each material in the filled mesh, each once (at
+  // its lowest vertex), in vertex order: chunks of vertices in parallel,
+  // concatenated in chunk order.
   std::map<std::int32_t, std::vector<TriKey>> tris;
   {
-    Star st;
-    for (std::size_t v = 0; v < s.pts.size(); ++v) {
-      st.build(s, static_cast<std::int32_t>(v), scratch);
-      for (const auto& f : st.faces) {
-        if (f.l0 == f.l1 || static_cast<std::int32_t>(v) > std::min(f.x, f.y)) continue;  // each face once, at its lowest vertex
-        const TriKey k = tri_key(static_cast<std::int32_t>(v), f.x, f.y);
-        for (std::int32_t l : {f.l0, f.l1})
-          if (is_material(l)) tris[l].push_back(k);
+    constexpr std::size_t kChunk = 16384;
+    const std::size_t chunks = (s.pts.size() + kChunk - 1) / kChunk;
+    std::vector<std::vector<std::pair<std::int32_t, TriKey>>> found(chunks);
+    tbb::parallel_for(std::size_t(0), chunks, [&](std::size_t ch) {
+      Star st;
+      FaceScratch fs;
+      const std::size_t end = std::min(s.pts.size(), (ch + 1) * kChunk);
+      for (std::size_t v = ch * kChunk; v < end; ++v) {
+        st.build(s, static_cast<std::int32_t>(v), fs);
+        for (const auto& f : st.faces) {
+          if (f.l0 == f.l1 || static_cast<std::int32_t>(v) > std::min(f.x, f.y)) continue;
+          const TriKey k = tri_key(static_cast<std::int32_t>(v), f.x, f.y);
+          for (std::int32_t l : {f.l0, f.l1})
+            if (is_material(l)) found[ch].emplace_back(l, k);
+        }
       }
+    });
+    for (auto& c : found) {
+      for (const auto& [l, k] : c) tris[l].push_back(k);
+      c = {};
     }
   }
+  (void)scratch;
   entries_of_.init(s.pts.size());
   frozen_.assign(s.pts.size(), 0);
-  for (const auto& entry : faces_of_material) {
-    // Named, not structured, bindings: they are captured below (clang < 16).
-    const std::int32_t l = entry.first;
-    const std::vector<std::int32_t>& ids = entry.second;
-    auto& tl = tris[l];
+  struct Result {
+    std::vector<WitnessEntry> local;
+    std::vector<char> ok;
+    std::vector<std::vector<TriKey>> fallback;
+  };
+  std::vector<Result> results(mats.size());
+  tbb::parallel_for(std::size_t(0), mats.size(), [&](std::size_t m) {
+    const std::int32_t l = mats[m].first;
+    const std::vector<std::int32_t>& ids = *mats[m].second;
+    const auto& tl = tris[l];
     // BVH over this material's triangles to find candidates near each face.
     std::vector<geom::P<3>> lo(tl.size()), hi(tl.size());
     for (std::size_t k = 0; k < tl.size(); ++k) {
@@ -171,9 +197,10 @@ void FidelityWitnesses::setup(const State& s, const detail::FidelityReference<3>
     }
     geom::Bvh<3> bvh;
     bvh.build(lo, hi);
-    std::vector<WitnessEntry> local(ids.size());
-    std::vector<char> ok(ids.size(), 0);
-    std::vector<std::vector<TriKey>> fallback(ids.size());
+    auto& R = results[m];
+    R.local.resize(ids.size());
+    R.ok.assign(ids.size(), 0);
+    R.fallback.resize(ids.size());
     tbb::parallel_for(std::size_t(0), ids.size(), [&](std::size_t k) {
       const auto rect = ref.rect(ref.faces[static_cast<std::size_t>(ids[k])]);
       geom::P<3> qlo = rect.lo, qhi = rect.hi;
@@ -181,21 +208,28 @@ void FidelityWitnesses::setup(const State& s, const detail::FidelityReference<3>
       std::vector<TriKey> cand;
       bvh.overlapping(qlo, qhi, [&](std::int32_t t) { cand.push_back(tl[static_cast<std::size_t>(t)]); });
       WitnessEntry e{l, ids[k], {}, 0};
-      ok[k] = certify_entry(s, ids[k], cand, e.w, e.n);
-      local[k] = e;
-      if (!ok[k]) fallback[k] = std::move(cand);
+      R.ok[k] = certify_entry(s, ids[k], cand, e.w, e.n);
+      R.local[k] = e;
+      if (!R.ok[k]) R.fallback[k] = std::move(cand);
     });
-    for (std::size_t k = 0; k < ids.size(); ++k) {
-      if (!ok[k]) {
+  });
+  std::size_t certified = 0;
+  for (const auto& R : results) certified += static_cast<std::size_t>(std::count(R.ok.begin(), R.ok.end(), 1));
+  entries_.reserve(certified);
+  for (std::size_t m = 0; m < mats.size(); ++m) {
+    auto& R = results[m];
+    for (std::size_t k = 0; k < R.local.size(); ++k) {
+      if (!R.ok[k]) {
         // Certified only by many triangles: keep them all still.
-        for (const auto& t : fallback[k])
+        for (const auto& t : R.fallback[k])
           frozen_[static_cast<std::size_t>(t.a)] = frozen_[static_cast<std::size_t>(t.b)] = frozen_[static_cast<std::size_t>(t.c)] = 1;
         continue;
       }
       const auto id = static_cast<std::int32_t>(entries_.size());
-      entries_.push_back(local[k]);
+      entries_.push_back(R.local[k]);
       add_refs(id);
     }
+    R = {};
   }
 }
 
