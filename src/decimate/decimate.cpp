@@ -57,10 +57,12 @@ struct Worker {
   std::array<std::uint64_t, kOutcomes> cycles{};
   // Cycles per step of the attempts that got that far (HORD_PROFILE).
   std::array<std::uint64_t, 12> step{};
+  std::array<std::int64_t, 12> reached{};  // attempts that completed the step
   std::uint64_t t = 0;
   void lap(int k) {
     const std::uint64_t now = __rdtsc();
     step[static_cast<std::size_t>(k)] += now - t;
+    ++reached[static_cast<std::size_t>(k)];
     t = now;
   }
 };
@@ -351,7 +353,7 @@ struct Decimator {
                   {"collapses", sec(c4 - c3)}};
     st.bytes = static_cast<std::int64_t>(s.pts.size() * (sizeof(L3) + sizeof(Vec<3>) + 4 + 1 + 8 + 8 + 1) +
                                          s.tets.size() * (sizeof(s.tets[0]) + 4 + 1) + s.inc.bytes() + fidelity.bytes() +
-                                         leaves.bytes());
+                                         leaves.bytes() + outer.bytes());
     {
       static const char* outcome[] = {"accepted", "rejected_quality", "rejected_stratum", "rejected_link", "rejected_embedding",
                                       "rejected_mesh_to_image", "rejected_image_to_mesh", "rejected_manifold", "rejected_edge_length",
@@ -383,10 +385,14 @@ struct Decimator {
     st.rejected_edge_length = total(kEdgeLength);
     st.deferred = total(kDeferred);
     if (std::getenv("HORD_PROFILE")) {
+      auto mb = [](std::size_t b) { return static_cast<double>(b) / 1048576.0; };
+      std::fprintf(stderr, "  bytes: points %.0f tets %.0f incidence %.0f fidelity %.0f (%zu entries) leaves %.0f outer %.0f MB\n",
+                   mb(s.pts.size() * (sizeof(L3) + sizeof(Vec<3>) + 4 + 1 + 8 + 8 + 1)), mb(s.tets.size() * (sizeof(s.tets[0]) + 4 + 1)),
+                   mb(s.inc.bytes()), mb(fidelity.bytes()), fidelity.entries(), mb(leaves.bytes()), mb(outer.bytes()));
       auto g = [](std::uint64_t c) { return static_cast<double>(c) * 1e-9; };
       std::fprintf(stderr, "  setup: fidelity %.2f leaves %.2f outer %.2f Gcycles; loop %.2f Gcycles\n", g(c1 - c0), g(c2 - c1),
                    g(c3 - c2), g(c4 - c3));
-      static const char* names[] = {"accepted", "quality", "stratum", "link", "embedding", "h(M,I)", "h(I,M)", "manifold", "deferred"};
+      static const char* names[] = {"accepted", "quality", "stratum", "link", "embedding", "h(M,I)", "h(I,M)", "manifold", "edge len", "deferred"};
       for (int k = 0; k < kOutcomes; ++k) {
         std::uint64_t cy = 0;
         workers.combine_each([&](const Worker& x) { cy += x.cycles[static_cast<std::size_t>(k)]; });
@@ -399,7 +405,10 @@ struct Decimator {
       for (int k = 0; k < 11; ++k) {
         std::uint64_t cy = 0;
         workers.combine_each([&](const Worker& x) { cy += x.step[static_cast<std::size_t>(k)]; });
-        std::fprintf(stderr, "    step %-15s %8.2f Gcycles\n", steps[k], g(cy));
+        std::int64_t n = 0;
+        workers.combine_each([&](const Worker& x) { n += x.reached[static_cast<std::size_t>(k)]; });
+        std::fprintf(stderr, "    step %-15s %8.2f Gcycles %10lld passed %8.0f cycles each\n", steps[k], g(cy), static_cast<long long>(n),
+                     n ? static_cast<double>(cy) / static_cast<double>(n) : 0.0);
       }
     }
   }
