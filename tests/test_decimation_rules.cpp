@@ -17,6 +17,7 @@
 #include <memory>
 #include <numbers>
 #include <random>
+#include <set>
 #include <string>
 #include <vector>
 
@@ -32,6 +33,7 @@
 #include "hord/error.hpp"
 #include "hord/iso_grid.hpp"
 #include "octree/linear_tree.hpp"
+#include "surface/disk_test.hpp"
 #include "surface/refine.hpp"
 
 using namespace hord;
@@ -1522,6 +1524,91 @@ TEST(SingleManifold, ThreeMaterialsOneArcOrNot) {
   EXPECT_TRUE(sm({{7, 7, 4, 9, 9, 12}}));                      // a longer piece
   EXPECT_FALSE(sm({{7, 7, 3, 9, 9, 5}, {7, 7, 10, 9, 9, 12}}));  // two pieces
   EXPECT_FALSE(sm({{3, 3, 7, 5, 5, 9}}));                      // none of it
+}
+
+// The reference: the interface's voxel faces inside the union as quads of
+// global corner ids, judged by the general disk test (no lattice shortcuts).
+bool reference_disk(const Voxels& v, const std::vector<std::int32_t>& leaves, Label A, Label B) {
+  std::set<std::array<int, 3>> in;
+  for (auto l : leaves) {
+    const auto a = v.tree.anchor(static_cast<std::size_t>(l));
+    const int s = v.tree.leaf_size(static_cast<std::size_t>(l));
+    for (int z = 0; z < s; ++z)
+      for (int y = 0; y < s; ++y)
+        for (int x = 0; x < s; ++x) in.insert({a[0] + x, a[1] + y, a[2] + z});
+  }
+  const int n = v.tree.root_size() + 2;
+  auto id = [&](int x, int y, int z) { return static_cast<std::int64_t>(x + 1) + n * (static_cast<std::int64_t>(y + 1) + n * (z + 1)); };
+  std::set<std::array<std::int64_t, 4>> quads;
+  for (const auto& p : in)
+    for (int ax = 0; ax < 3; ++ax)
+      for (int d : {-1, 1}) {
+        std::array<int, 3> q = p;
+        q[static_cast<std::size_t>(ax)] += d;
+        const Label here = v.rooted.at({p[0], p[1], p[2]}), there = v.rooted.at({q[0], q[1], q[2]});
+        if (!((here == A && there == B) || (here == B && there == A))) continue;
+        std::array<int, 3> lo = p;
+        if (d > 0) lo[static_cast<std::size_t>(ax)] += 1;
+        const int b = (ax + 1) % 3, c = (ax + 2) % 3;
+        std::array<std::int64_t, 4> quad{};
+        const int db[4] = {0, 1, 1, 0}, dc[4] = {0, 0, 1, 1};
+        for (int k = 0; k < 4; ++k) {
+          std::array<int, 3> r = lo;
+          r[static_cast<std::size_t>(b)] += db[k];
+          r[static_cast<std::size_t>(c)] += dc[k];
+          quad[static_cast<std::size_t>(k)] = id(r[0], r[1], r[2]);
+        }
+        quads.insert(quad);
+      }
+  return surface::disk_test({quads.begin(), quads.end()}).disk;
+}
+
+TEST(SingleManifold, TwoMaterialsAgreesWithTheGeneralDiskTestOnRandomImagesAndUnions) {
+  // Random blobs of 3 labels (0 = background) in 8^3 voxels, 1-voxel leaves;
+  // unions: random boxes of leaves, with random holes and extra leaves. The
+  // lattice test (vertex link table, Euler characteristic, connectivity) must
+  // agree with the general disk test on every one, disks and non-disks alike.
+  std::mt19937 rng(20261215);
+  int disks = 0, others = 0;
+  for (int trial = 0; trial < 300; ++trial) {
+    const int seeds = 3 + static_cast<int>(rng() % 6);
+    std::vector<std::array<int, 4>> seed;
+    for (int k = 0; k < seeds; ++k) seed.push_back({static_cast<int>(rng() % 8), static_cast<int>(rng() % 8), static_cast<int>(rng() % 8), static_cast<int>(rng() % 3)});
+    auto v = voxels(image_of(8, [&](int x, int y, int z) -> Label {
+                      int best = 0, bd = INT_MAX;
+                      for (const auto& q : seed) {
+                        const int d = (x - q[0]) * (x - q[0]) + (y - q[1]) * (y - q[1]) + (z - q[2]) * (z - q[2]);
+                        if (d < bd) bd = d, best = q[3];
+                      }
+                      return static_cast<Label>(best);
+                    }),
+                    3, 0);
+    for (int u = 0; u < 6; ++u) {
+      int lo[3], hi[3];
+      for (int k = 0; k < 3; ++k) {
+        lo[k] = static_cast<int>(rng() % 8);
+        hi[k] = std::min(8, lo[k] + 1 + static_cast<int>(rng() % 4));
+      }
+      std::vector<std::int32_t> leaves;
+      for (int z = lo[2]; z < hi[2]; ++z)
+        for (int y = lo[1]; y < hi[1]; ++y)
+          for (int x = lo[0]; x < hi[0]; ++x)
+            if (rng() % 6 != 0) leaves.push_back(static_cast<std::int32_t>(v->tree.find({x, y, z})));
+      for (int e = static_cast<int>(rng() % 3); e > 0; --e)
+        leaves.push_back(static_cast<std::int32_t>(v->tree.find({static_cast<int>(rng() % 8), static_cast<int>(rng() % 8), static_cast<int>(rng() % 8)})));
+      sort_unique(leaves);
+      if (leaves.empty()) continue;
+      for (const auto& [A, B] : {std::pair<int, int>{kOutside, 1}, {1, 2}, {kOutside, 2}}) {
+        const bool got = single_manifold(v->tree, v->rooted, leaves, {A, B}, 0);
+        const bool want = reference_disk(*v, leaves, static_cast<Label>(A == kOutside ? 0 : A), static_cast<Label>(B));
+        ASSERT_EQ(got, want) << "trial " << trial << " union " << u << " materials " << A << "," << B;
+        (want ? disks : others) += 1;
+      }
+    }
+  }
+  // Both answers occur often enough for the comparison to mean something.
+  EXPECT_GT(disks, 200);
+  EXPECT_GT(others, 200);
 }
 
 TEST(SingleManifold, RefusesUnionsOfMoreThan32768Voxels) {

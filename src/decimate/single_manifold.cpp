@@ -1,6 +1,7 @@
 #include "decimate/single_manifold.hpp"
 
 #include <algorithm>
+#include <array>
 
 #include "surface/disk_test.hpp"
 
@@ -92,6 +93,151 @@ bool build_block(const octree::LinearTree<3>& T, const octree::RootedGrid<3>& R,
   return true;
 }
 
+
+// The link of a lattice vertex in a set of voxel faces, by the 12 faces around
+// it: bit 4a + q is the face normal to axis a in quadrant q = (b < 0) + 2 (c < 0)
+// of the plane (b, c) = (a + 1, a + 2). The face joins the link nodes
+// (direction) 2b + (b < 0) and 2c + (c < 0). A vertex is manifold when every
+// node has at most two link edges and the link edges are connected (one path:
+// on the boundary; one cycle: inside).
+struct VertexLink {
+  bool manifold = false, boundary = false;
+  std::uint8_t edges = 0;  // lattice edges at the vertex with a face (link nodes used)
+};
+const std::array<VertexLink, 4096>& vertex_links() {
+  static const std::array<VertexLink, 4096> table = [] {
+    std::array<VertexLink, 4096> t{};
+    for (int m = 1; m < 4096; ++m) {
+      int deg[6] = {0, 0, 0, 0, 0, 0}, parent[6] = {0, 1, 2, 3, 4, 5};
+      auto find = [&](int x) {
+        while (parent[x] != x) x = parent[x];
+        return x;
+      };
+      for (int bit = 0; bit < 12; ++bit) {
+        if (!(m >> bit & 1)) continue;
+        const int a = bit / 4, q = bit % 4, b = (a + 1) % 3, c = (a + 2) % 3;
+        const int u = 2 * b + (q & 1), v = 2 * c + (q >> 1);
+        ++deg[u], ++deg[v];
+        parent[find(u)] = find(v);
+      }
+      VertexLink& L = t[static_cast<std::size_t>(m)];
+      int root = -1, ends = 0;
+      bool ok = true;
+      for (int n = 0; n < 6; ++n) {
+        if (!deg[n]) continue;
+        ++L.edges;
+        ok &= deg[n] <= 2;
+        ends += deg[n] == 1;
+        if (root < 0) root = find(n);
+        ok &= find(n) == root;
+      }
+      L.manifold = ok;
+      L.boundary = ok && ends > 0;
+    }
+    return t;
+  }();
+  return table;
+}
+
+// Is the interface between labels A and Bl inside the union (its voxel faces
+// with a union voxel on one side) one disk? On the block's lattice: every
+// vertex manifold (vertex_links), the faces connected, some boundary, and
+// V - E + F = 1 (a connected compact surface with boundary and Euler
+// characteristic 1 is a disk).
+bool interface_is_disk(const LocalBlock& B, std::int32_t A, std::int32_t Bl) {
+  const std::int32_t n0 = B.n[0], n1 = B.n[1], n2 = B.n[2];
+  // Corners of the block's voxels: (n0 + 1) x (n1 + 1) x (n2 + 1).
+  const std::int64_t c0 = n0 + 1, c1 = n1 + 1;
+  const std::size_t corners = static_cast<std::size_t>(c0 * c1 * (n2 + 1));
+  thread_local std::vector<std::uint16_t> mask;
+  thread_local std::vector<std::int32_t> parent;
+  thread_local std::vector<std::int32_t> used;
+  mask.assign(corners, 0);
+  used.clear();
+  std::int64_t faces = 0;
+  const std::int64_t stride[3] = {1, n0, static_cast<std::int64_t>(n0) * n1};
+  const std::int64_t cstride[3] = {1, c0, c0 * c1};
+  auto corner = [&](std::int32_t x, std::int32_t y, std::int32_t z) { return static_cast<std::size_t>(x + c0 * (y + c1 * static_cast<std::int64_t>(z))); };
+  for (std::int32_t z = 1; z + 1 < n2; ++z)
+    for (std::int32_t y = 1; y + 1 < n1; ++y)
+      for (std::int32_t x = 1; x + 1 < n0; ++x) {
+        const std::size_t i = static_cast<std::size_t>(x + static_cast<std::int64_t>(n0) * (y + static_cast<std::int64_t>(n1) * z));
+        if (!B.in[i]) continue;
+        const std::int32_t here = B.lab[i];
+        if (here != A && here != Bl) continue;
+        const std::int32_t want = here == A ? Bl : A;
+        for (int ax = 0; ax < 3; ++ax)
+          for (int up = 0; up < 2; ++up) {
+            const std::size_t j = up ? i + static_cast<std::size_t>(stride[ax]) : i - static_cast<std::size_t>(stride[ax]);
+            if (up && B.in[j]) continue;  // that face is the lower face of the next voxel
+            if (B.lab[j] != want) continue;
+            // The face's low corner, and its four corners' quadrants.
+            std::int32_t p[3] = {x, y, z};
+            if (up) p[ax] += 1;
+            const int b = (ax + 1) % 3, c = (ax + 2) % 3;
+            const std::size_t lo = corner(p[0], p[1], p[2]);
+            const std::size_t sb = static_cast<std::size_t>(cstride[b]), sc = static_cast<std::size_t>(cstride[c]);
+            const int base = 4 * ax;
+            mask[lo] |= static_cast<std::uint16_t>(1u << (base + 0));            // the face is at +b, +c of its low corner
+            mask[lo + sb] |= static_cast<std::uint16_t>(1u << (base + 1));       // at -b, +c
+            mask[lo + sc] |= static_cast<std::uint16_t>(1u << (base + 2));       // at +b, -c
+            mask[lo + sb + sc] |= static_cast<std::uint16_t>(1u << (base + 3));  // at -b, -c
+            used.push_back(static_cast<std::int32_t>(lo));
+            used.push_back(static_cast<std::int32_t>(ax));
+            ++faces;
+          }
+      }
+  if (faces == 0) return false;
+  const auto& links = vertex_links();
+  // Vertices: each manifold; count them and their edges (each edge is seen
+  // from both ends).
+  std::int64_t vertices = 0, edge_ends = 0;
+  bool boundary = false;
+  for (std::size_t k = 0; k + 1 < used.size(); k += 2) {
+    const std::size_t lo = static_cast<std::size_t>(used[k]);
+    const int ax = used[k + 1], b = (ax + 1) % 3, c = (ax + 2) % 3;
+    const std::size_t sb = static_cast<std::size_t>(cstride[b]), sc = static_cast<std::size_t>(cstride[c]);
+    for (std::size_t v : {lo, lo + sb, lo + sc, lo + sb + sc}) {
+      const std::uint16_t m = mask[v];
+      if (m & 0x8000u) continue;  // counted
+      const VertexLink& L = links[m & 0xfffu];
+      if (!L.manifold) return false;
+      boundary |= L.boundary;
+      ++vertices;
+      edge_ends += L.edges;
+      mask[v] = static_cast<std::uint16_t>(m | 0x8000u);
+    }
+  }
+  if (!boundary) return false;  // closed (also excluded by the count below: no closed surface in space has χ = 1)
+  if (vertices - edge_ends / 2 + faces != 1) return false;
+  // Connected: union-find over the vertices, through the faces' sides.
+  parent.resize(corners);
+  for (std::size_t k = 0; k + 1 < used.size(); k += 2) {
+    const std::size_t lo = static_cast<std::size_t>(used[k]);
+    const int ax = used[k + 1], b = (ax + 1) % 3, c = (ax + 2) % 3;
+    const std::size_t sb = static_cast<std::size_t>(cstride[b]), sc = static_cast<std::size_t>(cstride[c]);
+    for (std::size_t v : {lo, lo + sb, lo + sc, lo + sb + sc}) parent[v] = static_cast<std::int32_t>(v);
+  }
+  auto find = [&](std::size_t x) {
+    while (static_cast<std::size_t>(parent[x]) != x) {
+      parent[x] = parent[static_cast<std::size_t>(parent[x])];
+      x = static_cast<std::size_t>(parent[x]);
+    }
+    return x;
+  };
+  for (std::size_t k = 0; k + 1 < used.size(); k += 2) {
+    const std::size_t lo = static_cast<std::size_t>(used[k]);
+    const int ax = used[k + 1], b = (ax + 1) % 3, c = (ax + 2) % 3;
+    const std::size_t sb = static_cast<std::size_t>(cstride[b]), sc = static_cast<std::size_t>(cstride[c]);
+    const std::size_t r = find(lo);
+    for (std::size_t v : {lo + sb, lo + sc, lo + sb + sc}) parent[find(v)] = static_cast<std::int32_t>(r);
+  }
+  const std::size_t root = find(static_cast<std::size_t>(used[0]));
+  for (std::size_t k = 0; k + 1 < used.size(); k += 2)
+    if (find(static_cast<std::size_t>(used[k])) != root) return false;
+  return true;
+}
+
 }  // namespace
 
 bool single_manifold(const octree::LinearTree<3>& T, const octree::RootedGrid<3>& R, const std::vector<std::int32_t>& leaves,
@@ -107,41 +253,7 @@ bool single_manifold(const octree::LinearTree<3>& T, const octree::RootedGrid<3>
   auto pid = [&](const octree::Point<3>& p) { return p[0] + side * (p[1] + side * static_cast<std::int64_t>(p[2])); };
   const std::int32_t n0 = B.n[0], n1 = B.n[1];
   const std::int64_t stride[3] = {1, n0, static_cast<std::int64_t>(n0) * n1};
-  if (mats.size() == 2) {
-    // Voxel faces between A and B with a voxel of the union on one side.
-    const std::int32_t A = label(mats[0]), Bl = label(mats[1]);
-    thread_local std::vector<std::array<std::int64_t, 4>> quads;
-    quads.clear();
-    for (std::int32_t z = 1; z + 1 < B.n[2]; ++z)
-      for (std::int32_t y = 1; y + 1 < B.n[1]; ++y)
-        for (std::int32_t x = 1; x + 1 < B.n[0]; ++x) {
-          const std::size_t i = static_cast<std::size_t>(x + static_cast<std::int64_t>(n0) * (y + static_cast<std::int64_t>(n1) * z));
-          if (!B.in[i]) continue;
-          const std::int32_t here = B.lab[i];
-          for (int ax = 0; ax < 3; ++ax)
-            for (int up = 0; up < 2; ++up) {
-              const std::size_t j = up ? i + static_cast<std::size_t>(stride[ax]) : i - static_cast<std::size_t>(stride[ax]);
-              if (up && B.in[j]) continue;  // that face is the lower face of the next voxel
-              const std::int32_t there = B.lab[j];
-              if (!((here == A && there == Bl) || (here == Bl && there == A))) continue;
-              // The face's plane: the lower corner of the voxel above it.
-              octree::Point<3> hi{B.lo[0] + x, B.lo[1] + y, B.lo[2] + z};
-              if (up) hi[ax] += 1;
-              const int b = (ax + 1) % 3, c = (ax + 2) % 3;
-              std::array<std::int64_t, 4> q{};
-              const int db[4] = {0, 1, 1, 0}, dc[4] = {0, 0, 1, 1};
-              for (int k = 0; k < 4; ++k) {
-                octree::Point<3> p = hi;
-                p[b] += db[k];
-                p[c] += dc[k];
-                q[static_cast<std::size_t>(k)] = pid(p);
-              }
-              quads.push_back(q);
-            }
-        }
-    sort_unique(quads);
-    return surface::disk_test(quads).disk;
-  }
+  if (mats.size() == 2) return interface_is_disk(B, label(mats[0]), label(mats[1]));
   // Junction: voxel edges whose four voxels hold exactly the three labels,
   // with a voxel of the union among them.
   std::array<std::int32_t, 3> want{};
