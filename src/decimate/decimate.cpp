@@ -92,7 +92,12 @@ struct Decimator {
     s.alive.assign(s.tets.size(), 1);
     s.u.resize(s.pts.size());
     for (std::size_t i = 0; i < s.pts.size(); ++i) s.u[i] = in.rooted->to_u(s.pts[i]);
-    s.inc.init(s.pts.size());
+    {
+      std::vector<std::int32_t> degree(s.pts.size(), 0);
+      for (const auto& c : s.tets)
+        for (auto v : c) ++degree[static_cast<std::size_t>(v)];
+      s.inc.init(degree);
+    }
     for (std::size_t t = 0; t < s.tets.size(); ++t)
       for (auto v : s.tets[t]) s.inc.add(static_cast<std::size_t>(v), static_cast<std::int32_t>(t));
     hint.assign(s.pts.size(), -1);

@@ -7,12 +7,6 @@ namespace hord::decimate {
 
 namespace {
 
-Key3 k3(std::int32_t x, std::int32_t y, std::int32_t z) {
-  Key3 k{x, y, z};
-  std::sort(k.begin(), k.end());
-  return k;
-}
-
 template <class T>
 void intersect(const std::vector<T>& a, const std::vector<T>& b, std::vector<T>& out) {
   out.clear();

@@ -25,7 +25,24 @@ class VertexLists {
   void init(std::size_t n) {
     slot_.assign(n, Slot{nullptr, 0, 0});
     chunks_.clear();
+    chunk_ints_ = 0;
     for (auto& c : cursor_) c = {};
+  }
+  // n lists with room for exactly sizes[v] entries each, in one block (no
+  // doubling while they are first filled).
+  void init(const std::vector<std::int32_t>& sizes) {
+    init(sizes.size());
+    std::size_t total = 0;
+    for (auto c : sizes) total += static_cast<std::size_t>(c);
+    if (total == 0) return;
+    auto chunk = std::make_unique<std::int32_t[]>(total);
+    std::int32_t* p = chunk.get();
+    for (std::size_t v = 0; v < sizes.size(); ++v) {
+      slot_[v] = Slot{p, 0, sizes[v]};
+      p += sizes[v];
+    }
+    chunks_.push_back(std::move(chunk));
+    chunk_ints_ += total;
   }
   std::size_t keys() const { return slot_.size(); }
   std::size_t size(std::size_t v) const { return static_cast<std::size_t>(slot_[v].size); }
@@ -55,7 +72,7 @@ class VertexLists {
   // Bytes held by the pool (for the cost model).
   std::size_t bytes() const {
     std::lock_guard<std::mutex> lock(mutex_);
-    return slot_.size() * sizeof(Slot) + chunks_.size() * kChunk * sizeof(std::int32_t);
+    return slot_.size() * sizeof(Slot) + chunk_ints_ * sizeof(std::int32_t);
   }
 
  private:
@@ -77,6 +94,7 @@ class VertexLists {
       c.left = len;
       std::lock_guard<std::mutex> lock(mutex_);
       chunks_.push_back(std::move(chunk));
+      chunk_ints_ += len;
     }
     std::int32_t* p = c.next;
     c.next += n;
@@ -85,6 +103,7 @@ class VertexLists {
   }
   std::vector<Slot> slot_;
   std::vector<std::unique_ptr<std::int32_t[]>> chunks_;
+  std::size_t chunk_ints_ = 0;
   tbb::enumerable_thread_specific<Cursor> cursor_;
   mutable std::mutex mutex_;
 };
