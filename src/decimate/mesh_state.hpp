@@ -9,7 +9,6 @@
 #include <algorithm>
 #include <array>
 #include <cstdint>
-#include <stdexcept>
 #include <vector>
 
 #include "decimate/vertex_lists.hpp"
@@ -71,65 +70,43 @@ inline std::array<std::int32_t, 2> off_edge(const std::array<std::int32_t, 4>& c
   return o;
 }
 
-// The faces containing v, each once, from its tetrahedra `tv`, sorted by
-// (x, y); `scratch` is reused storage. The other vertices get local ranks
-// (in the order of their ids) so that a face and its tetrahedron pack into one
-// integer key: one integer sort instead of a sort of records.
+// The faces containing v, each once, from its tetrahedra `tv`; `scratch` is
+// reused storage.
 struct FaceScratch {
-  std::vector<std::uint64_t> keys;      // rank(x) << 48 | rank(y) << 32 | t
-  std::vector<std::int32_t> verts;      // the star's other vertices, by rank
-  std::vector<std::int32_t> table;      // open addressing: vertex id + 1, 0 = empty
-  std::vector<std::uint16_t> slot_rank; // rank of the vertex in table slot
+  struct F {
+    std::uint64_t key;  // x << 32 | y, x < y
+    std::int32_t t;
+  };
+  std::vector<F> fs;
 };
 inline void faces_of(const State& s, std::int32_t v, const std::vector<std::int32_t>& tv, std::vector<Face>& out,
                      FaceScratch& scratch) {
-  out.clear();
-  if (tv.empty()) return;
-  auto& verts = scratch.verts;
-  auto& table = scratch.table;
-  std::size_t cap = 64;
-  while (cap < 6 * tv.size()) cap *= 2;  // at most 3 new vertices per tetrahedron, load <= 1/2
-  table.assign(cap, 0);
-  scratch.slot_rank.resize(cap);
-  const std::size_t mask = cap - 1;
-  auto slot_of = [&](std::int32_t x) {
-    std::size_t h = (static_cast<std::uint32_t>(x) * 2654435761u) & mask;
-    while (table[h] != 0 && table[h] != x + 1) h = (h + 1) & mask;
-    return h;
+  auto& fs = scratch.fs;
+  fs.clear();
+  auto key = [](std::int32_t x, std::int32_t y) {
+    return x < y ? (static_cast<std::uint64_t>(x) << 32) | static_cast<std::uint32_t>(y)
+                 : (static_cast<std::uint64_t>(y) << 32) | static_cast<std::uint32_t>(x);
   };
-  verts.clear();
-  for (auto t : tv)
-    for (auto w : s.tets[static_cast<std::size_t>(t)]) {
-      if (w == v) continue;
-      const std::size_t h = slot_of(w);
-      if (table[h] == 0) table[h] = w + 1, verts.push_back(w);
-    }
-  std::sort(verts.begin(), verts.end());
-  if (verts.size() >= 65536) throw std::length_error("faces_of: a star with 65536 or more vertices");
-  for (std::size_t r = 0; r < verts.size(); ++r) scratch.slot_rank[slot_of(verts[r])] = static_cast<std::uint16_t>(r);
-  auto& keys = scratch.keys;
-  keys.clear();
   for (auto t : tv) {
     const auto& c = s.tets[static_cast<std::size_t>(t)];
-    std::uint64_t r[3];
+    std::int32_t o[3];
     int k = 0;
     for (auto w : c)
-      if (w != v) r[k++] = scratch.slot_rank[slot_of(w)];
-    auto pack = [&](std::uint64_t x, std::uint64_t y) {
-      return (x < y ? (x << 48 | y << 32) : (y << 48 | x << 32)) | static_cast<std::uint32_t>(t);
-    };
-    keys.push_back(pack(r[0], r[1]));
-    keys.push_back(pack(r[0], r[2]));
-    keys.push_back(pack(r[1], r[2]));
+      if (w != v) o[k++] = w;
+    fs.push_back({key(o[0], o[1]), t});
+    fs.push_back({key(o[0], o[2]), t});
+    fs.push_back({key(o[1], o[2]), t});
   }
-  std::sort(keys.begin(), keys.end());
-  for (std::size_t i = 0; i < keys.size();) {
+  std::sort(fs.begin(), fs.end(), [](const FaceScratch::F& p, const FaceScratch::F& q) {
+    return p.key != q.key ? p.key < q.key : p.t < q.t;
+  });
+  out.clear();
+  for (std::size_t i = 0; i < fs.size();) {
     std::size_t j = i + 1;
-    while (j < keys.size() && (keys[j] >> 32) == (keys[i] >> 32)) ++j;
-    const auto t0 = static_cast<std::int32_t>(keys[i] & 0xffffffffu);
-    const std::int32_t l0 = s.lab[static_cast<std::size_t>(t0)];
-    const std::int32_t l1 = j - i >= 2 ? s.lab[static_cast<std::size_t>(keys[i + 1] & 0xffffffffu)] : kOutside;
-    out.push_back({verts[static_cast<std::size_t>(keys[i] >> 48)], verts[static_cast<std::size_t>((keys[i] >> 32) & 0xffffu)], l0, l1, t0});
+    while (j < fs.size() && fs[j].key == fs[i].key) ++j;
+    const std::int32_t l0 = s.lab[static_cast<std::size_t>(fs[i].t)];
+    const std::int32_t l1 = j - i >= 2 ? s.lab[static_cast<std::size_t>(fs[i + 1].t)] : kOutside;
+    out.push_back({static_cast<std::int32_t>(fs[i].key >> 32), static_cast<std::int32_t>(fs[i].key & 0xffffffffu), l0, l1, fs[i].t});
     i = j;
   }
 }
