@@ -150,7 +150,9 @@ bool image_singular(const RootedGrid<3>& g, Label L, const octree::Lattice<3>& p
 // boundary is singular in one and not in the other. Returns how many leaves.
 std::size_t topology_splits(const Refined& rf, const TopologyInvariants& image_topo, std::vector<char>& split,
                             fill::LatticeTets* matched) {
+  const double t0 = now();
   fill::LatticeTets lt = fill::fill_octree(rf.tree, rf.analysis, rf.rooted.background, false);
+  const double t1 = now();
   // The fill's arrays move into the mesh (this is refinement's peak: the whole
   // filled mesh with its adjacency).
   Mesh<3> m;
@@ -160,7 +162,10 @@ std::size_t topology_splits(const Refined& rf, const TopologyInvariants& image_t
   m.labels.assign(lt.labels.begin(), lt.labels.end());
   const VertexCells vc = vertex_cells<3>(m.points.size(), m.cells);
   const auto nb = facet_neighbors<3>(m.points.size(), m.cells, &vc);
+  const double t2 = now();
   const TopologyInvariants mt = mesh_topology(m, rf.rooted.background, &vc, &nb);
+  if (std::getenv("HORD_DEBUG"))
+    fmt::print(stderr, "  topology verification: fill {:.2f}s, adjacency {:.2f}s, invariants {:.2f}s\n", t1 - t0, t2 - t1, now() - t2);
   if (compare_topology(image_topo, mt).empty()) {
     // This is the final fill (without the background): the pipeline keeps it.
     lt.tets = std::move(m.cells);
