@@ -1,6 +1,7 @@
 #include "surface/analysis.hpp"
 
 #include <tbb/parallel_for.h>
+#include <tbb/parallel_sort.h>
 
 #include <algorithm>
 #include <chrono>
@@ -430,6 +431,11 @@ std::uint64_t element_key(int axis, const Point<3>& anchor, std::int32_t size) {
          static_cast<std::uint64_t>(axis) * 32 + static_cast<std::uint64_t>(level);
 }
 
+std::int64_t Analysis::find_edge(std::uint64_t key) const {
+  const auto it = std::lower_bound(edge_index.begin(), edge_index.end(), std::make_pair(key, std::int64_t(-1)));
+  return it != edge_index.end() && it->first == key ? it->second : -1;
+}
+
 std::size_t Analysis::splits() const {
   std::size_t n = 0;
   for (char c : split) n += c != 0;
@@ -642,8 +648,11 @@ Analysis analyse(const LinearTree<3>& t, const RootedGrid<3>& g, const octree::L
       for (std::int64_t l : {an.faces[k].below, an.faces[k].above})
         if (l >= 0) an.leaf_faces[static_cast<std::size_t>(fill[static_cast<std::size_t>(l)]++)] = static_cast<std::int32_t>(k);
   }
-  for (std::size_t k = 0; k < an.edges.size(); ++k)
-    an.edge_index.emplace(element_key(an.edges[k].axis, an.edges[k].anchor, an.edges[k].length), static_cast<std::int64_t>(k));
+  an.edge_index.resize(an.edges.size());
+  tbb::parallel_for(std::size_t(0), an.edges.size(), [&](std::size_t k) {
+    an.edge_index[k] = {element_key(an.edges[k].axis, an.edges[k].anchor, an.edges[k].length), static_cast<std::int64_t>(k)};
+  });
+  tbb::parallel_sort(an.edge_index.begin(), an.edge_index.end());
 
   const double t1 = clock();
   std::atomic<std::int64_t> r_mat{0}, r_man{0}, r_int{0}, r_edge{0}, r_face{0}, r_cyc{0};
@@ -656,9 +665,9 @@ Analysis analyse(const LinearTree<3>& t, const RootedGrid<3>& g, const octree::L
   });
   an.face_info.resize(an.faces.size());
   auto global_side = [&](int axis, const Point<3>& lo, std::int32_t len) {
-    auto it = an.edge_index.find(element_key(axis, lo, len));
-    if (it == an.edge_index.end()) return std::make_pair(false, true);
-    return std::make_pair(true, an.edge_info[static_cast<std::size_t>(it->second)].midpoint);
+    const std::int64_t e = an.find_edge(element_key(axis, lo, len));
+    if (e < 0) return std::make_pair(false, true);
+    return std::make_pair(true, an.edge_info[static_cast<std::size_t>(e)].midpoint);
   };
   tbb::parallel_for(std::size_t(0), an.faces.size(), [&](std::size_t k) {
     an.face_info[k] = analyse_face(an.faces[k], t, g, an.leaf_labels, global_side, an.split, r_face);

@@ -82,7 +82,9 @@ struct Analysis {
   // Minimal faces on the surface of each leaf, compressed rows (in face order).
   std::vector<std::int64_t> leaf_face_offsets;
   std::vector<std::int32_t> leaf_faces;
-  std::unordered_map<std::uint64_t, std::int64_t> edge_index;
+  std::vector<std::pair<std::uint64_t, std::int64_t>> edge_index;  // (element_key, edge), sorted by key
+  // The edge with this element_key, or -1.
+  std::int64_t find_edge(std::uint64_t key) const;
   std::vector<char> split;  // per leaf
   SplitReasons reasons;
   std::size_t splits() const;

@@ -2,6 +2,7 @@
 
 #include <tbb/combinable.h>
 #include <tbb/parallel_for.h>
+#include <tbb/parallel_sort.h>
 
 #include <algorithm>
 
@@ -38,7 +39,7 @@ std::vector<MinFace<D>> minimal_faces(const LinearTree<D>& t) {
   });
   std::vector<MinFace<D>> faces;
   local.combine_each([&](std::vector<MinFace<D>>& f) { faces.insert(faces.end(), f.begin(), f.end()); });
-  std::sort(faces.begin(), faces.end(), [](const MinFace<D>& x, const MinFace<D>& y) {
+  tbb::parallel_sort(faces.begin(), faces.end(), [](const MinFace<D>& x, const MinFace<D>& y) {
     if (x.axis != y.axis) return x.axis < y.axis;
     return x.anchor < y.anchor;
   });
@@ -86,7 +87,7 @@ std::vector<MinEdge> minimal_edges(const LinearTree<3>& t) {
   });
   std::vector<MinEdge> edges;
   local.combine_each([&](std::vector<MinEdge>& e) { edges.insert(edges.end(), e.begin(), e.end()); });
-  std::sort(edges.begin(), edges.end(), [](const MinEdge& x, const MinEdge& y) {
+  tbb::parallel_sort(edges.begin(), edges.end(), [](const MinEdge& x, const MinEdge& y) {
     if (x.axis != y.axis) return x.axis < y.axis;
     return x.anchor < y.anchor;
   });
