@@ -61,14 +61,33 @@ void OuterBoundary::for_cells(const State& s, const TriKey& t, F&& f) const {
 }
 
 void OuterBoundary::build(const State& s, int root_level, std::int32_t cell, FaceScratch& scratch) {
+  (void)scratch;
   cell_ = cell;
   per_axis_ = std::max<std::int32_t>(1, ((std::int32_t(2) << root_level) + cell_) / cell_);
-  cells_.init(static_cast<std::size_t>(per_axis_) * static_cast<std::size_t>(per_axis_) * static_cast<std::size_t>(per_axis_));
-  Star st;
-  for (std::size_t v = 0; v < s.pts.size(); ++v) {
-    st.build(s, static_cast<std::int32_t>(v), scratch);
-    for (const auto& f : st.faces)
-      if (f.l1 == kOutside && static_cast<std::int32_t>(v) < std::min(f.x, f.y)) insert(s, tri_key(static_cast<std::int32_t>(v), f.x, f.y));
+  const std::size_t ncells = static_cast<std::size_t>(per_axis_) * static_cast<std::size_t>(per_axis_) * static_cast<std::size_t>(per_axis_);
+  // The outer faces, each at its lowest vertex, by chunks of vertices in
+  // parallel, kept in vertex order (the lists are as a sequential build's).
+  constexpr std::size_t kChunk = 16384;
+  const std::size_t chunks = (s.pts.size() + kChunk - 1) / kChunk;
+  std::vector<std::vector<TriKey>> found(chunks);
+  tbb::parallel_for(std::size_t(0), chunks, [&](std::size_t ch) {
+    Star st;
+    FaceScratch fs;
+    const std::size_t end = std::min(s.pts.size(), (ch + 1) * kChunk);
+    for (std::size_t v = ch * kChunk; v < end; ++v) {
+      st.build(s, static_cast<std::int32_t>(v), fs);
+      for (const auto& f : st.faces)
+        if (f.l1 == kOutside && static_cast<std::int32_t>(v) < std::min(f.x, f.y)) found[ch].push_back(tri_key(static_cast<std::int32_t>(v), f.x, f.y));
+    }
+  });
+  // Lists sized exactly (no doubling while they are filled).
+  std::vector<std::int32_t> sizes(ncells, 0);
+  for (const auto& c : found)
+    for (const auto& t : c) for_cells(s, t, [&](std::size_t k) { sizes[k] += kRecord; });
+  cells_.init(sizes);
+  for (auto& c : found) {
+    for (const auto& t : c) insert(s, t);
+    c = {};
   }
 }
 

@@ -3,7 +3,10 @@
 #include <tbb/parallel_for.h>
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
+#include <cstdio>
+#include <cstdlib>
 
 #include "check/validity.hpp"
 #include "geometry/bvh.hpp"
@@ -129,6 +132,7 @@ void FidelityWitnesses::add_refs(std::int32_t id) {
 
 void FidelityWitnesses::setup(const State& s, const detail::FidelityReference<3>& ref, double h_im, double h_mi,
                               Label background, FaceScratch& scratch) {
+  const double t_start = std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
   ref_ = &ref;
   h_im_ = h_im, h_mi_ = h_mi;
   background_ = background;
@@ -138,6 +142,9 @@ void FidelityWitnesses::setup(const State& s, const detail::FidelityReference<3>
     for (std::int32_t l : {static_cast<std::int32_t>(f.below), static_cast<std::int32_t>(f.above)})
       if (is_material(l)) faces_of_material[l].push_back(static_cast<std::int32_t>(i));
   }
+  auto clock = [] { return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count(); };
+  const bool profile = std::getenv("HORD_PROFILE") != nullptr;
+  double t0 = clock();
   // The materials are independent: their targets, and below their witnesses,
   // are built in parallel, then committed in label order (deterministic).
   std::vector<std::pair<std::int32_t, const std::vector<std::int32_t>*>> mats;
@@ -147,6 +154,7 @@ void FidelityWitnesses::setup(const State& s, const detail::FidelityReference<3>
   tbb::parallel_for(std::size_t(0), mats.size(), [&](std::size_t m) {
     targets[m]->build(ref.faces, *mats[m].second, ref.grid.dims, ref.scale, &ref.grid, static_cast<Label>(mats[m].first), background);
   });
+  const double t1 = clock();
   // The boundary triangles of each material in the filled mesh, each once (at
   // its lowest vertex), in vertex order: chunks of vertices in parallel,
   // concatenated in chunk order.
@@ -175,6 +183,7 @@ void FidelityWitnesses::setup(const State& s, const detail::FidelityReference<3>
     }
   }
   (void)scratch;
+  const double t2 = clock();
   entries_of_.init(s.pts.size());
   frozen_.assign(s.pts.size(), 0);
   struct Result {
@@ -213,6 +222,7 @@ void FidelityWitnesses::setup(const State& s, const detail::FidelityReference<3>
       if (!R.ok[k]) R.fallback[k] = std::move(cand);
     });
   });
+  const double t3 = clock();
   std::size_t certified = 0;
   for (const auto& R : results) certified += static_cast<std::size_t>(std::count(R.ok.begin(), R.ok.end(), 1));
   entries_.reserve(certified);
@@ -231,6 +241,9 @@ void FidelityWitnesses::setup(const State& s, const detail::FidelityReference<3>
     }
     R = {};
   }
+  if (profile)
+    std::fprintf(stderr, "  fidelity setup: targets %.2f s, triangles %.2f s, witnesses %.2f s, commit %.2f s (before: %.2f s)\n", t1 - t0,
+                 t2 - t1, t3 - t2, clock() - t3, t0 - t_start);
 }
 
 bool FidelityWitnesses::mesh_to_image_ok(const State& s, const std::vector<MovedTriangle>& moved) const {
