@@ -292,6 +292,7 @@ struct Decimator {
     outer.build(s, root_level, cell, scratch);
     const std::uint64_t c3 = __rdtsc();
     std::uint64_t phase = 0;
+    double pass_start = wall();
     std::vector<std::vector<std::int32_t>> bucket;
     for (;; block *= 2) {
       const bool whole = 2 * block >= root_half;  // one block covers the root: no regions
@@ -345,6 +346,10 @@ struct Decimator {
             opt.progress(std::min(0.99, static_cast<double>(total(kAccepted)) / static_cast<double>(s.pts.size() + 1)));
         }
         ++st.passes;
+        if (std::getenv("HORD_PROFILE"))
+          std::fprintf(stderr, "  pass %d: block %d voxels, sweep %d: %lld accepted, %.2f s\n", st.passes, block / 2, sweep,
+                       static_cast<long long>(accepted), wall() - pass_start);
+        pass_start = wall();
         if (accepted == 0) break;
       }
       if (whole) break;
