@@ -347,7 +347,7 @@ struct Decimator {
         }
         ++st.passes;
         if (std::getenv("HORD_PROFILE"))
-          std::fprintf(stderr, "  pass %d: block %d voxels, sweep %d: %lld accepted, %.2f s\n", st.passes, block / 2, sweep,
+          std::fprintf(stderr, "  pass %d: blocks of %d voxels, sweep %d: %lld accepted, %.2f s\n", st.passes, block, sweep,
                        static_cast<long long>(accepted), wall() - pass_start);
         pass_start = wall();
         if (accepted == 0) break;
