@@ -333,6 +333,32 @@ const Tet kRegular = positive({L3{0, 0, 0}, L3{2, 2, 0}, L3{2, 0, 2}, L3{0, 2, 2
 const Tet kKuhn = positive({L3{0, 0, 0}, L3{1, 0, 0}, L3{1, 1, 0}, L3{1, 1, 1}});
 }  // namespace
 
+// ===========================================================================
+// VertexLists (the per-vertex lists every rule reads)
+
+TEST(VertexLists, ExactSizesHoldTheirEntriesAndGrowWhenFull) {
+  VertexLists L;
+  L.init(std::vector<std::int32_t>{3, 0, 2});
+  ASSERT_EQ(L.keys(), 3u);
+  const std::size_t before = L.bytes();
+  for (std::int32_t x : {7, 8, 9}) L.add(0, x);
+  L.add(2, 5), L.add(2, 6);
+  EXPECT_EQ(L.bytes(), before);  // sized exactly: no new storage while within the sizes
+  // Beyond its size a list moves (contents and order kept); its neighbours are untouched.
+  L.add(0, 10);
+  L.add(1, 4);
+  EXPECT_GT(L.bytes(), before);
+  EXPECT_EQ(std::vector<std::int32_t>(L.begin(0), L.end(0)), (std::vector<std::int32_t>{7, 8, 9, 10}));
+  EXPECT_EQ(std::vector<std::int32_t>(L.begin(1), L.end(1)), (std::vector<std::int32_t>{4}));
+  EXPECT_EQ(std::vector<std::int32_t>(L.begin(2), L.end(2)), (std::vector<std::int32_t>{5, 6}));
+  L.remove(0, 8);
+  EXPECT_EQ(std::vector<std::int32_t>(L.begin(0), L.end(0)), (std::vector<std::int32_t>{7, 10, 9}));
+  // Re-initialised with plain n, every list starts empty.
+  L.init(2);
+  EXPECT_EQ(L.size(0), 0u);
+  EXPECT_EQ(L.size(1), 0u);
+}
+
 TEST(QualityRule, RegularTetrahedronPassesBelowItsAngleAndFailsAbove) {
   ASSERT_NEAR(min_dihedral_deg(kRegular), kRegularDihedral, 1e-9);
   EXPECT_TRUE(QualityRule(15).dihedral_ok(kRegular));

@@ -4,11 +4,11 @@
 #include <tbb/parallel_for.h>
 
 #include <algorithm>
-#include <bit>
 #include <cstdint>
 #include <vector>
 
 #include "geometry/predicates.hpp"
+#include "util/flat_key_index.hpp"
 
 namespace hord::fill {
 
@@ -22,48 +22,6 @@ std::uint64_t pack(const octree::Lattice<3>& p) {
 }
 geom::I3 i3(const octree::Lattice<3>& p) { return {p[0], p[1], p[2]}; }
 
-// Point ids by packed lattice key: open addressing in flat arrays (one probe
-// sequence, no node per point), grown at half load.
-class PointIndex {
- public:
-  // The id of key, or `fresh` (which is then stored) if it is new.
-  std::int32_t find_or_add(std::uint64_t key, std::int32_t fresh, bool& added) {
-    if (2 * (size_ + 1) > keys_.size()) grow();
-    std::size_t h = slot(key);
-    while (keys_[h] != kEmpty) {
-      if (keys_[h] == key) {
-        added = false;
-        return ids_[h];
-      }
-      h = (h + 1) & (keys_.size() - 1);
-    }
-    keys_[h] = key, ids_[h] = fresh, ++size_;
-    added = true;
-    return fresh;
-  }
-
- private:
-  static constexpr std::uint64_t kEmpty = ~std::uint64_t(0);  // no lattice key (21-bit fields)
-  std::size_t slot(std::uint64_t k) const { return static_cast<std::size_t>((k * 0x9E3779B97F4A7C15ull) >> shift_); }
-  void grow() {
-    std::vector<std::uint64_t> keys = std::move(keys_);
-    std::vector<std::int32_t> ids = std::move(ids_);
-    const std::size_t cap = std::max<std::size_t>(1024, 2 * keys.size());
-    keys_.assign(cap, kEmpty);
-    ids_.assign(cap, 0);
-    shift_ = 64 - std::countr_zero(cap);
-    for (std::size_t i = 0; i < keys.size(); ++i) {
-      if (keys[i] == kEmpty) continue;
-      std::size_t h = slot(keys[i]);
-      while (keys_[h] != kEmpty) h = (h + 1) & (cap - 1);
-      keys_[h] = keys[i], ids_[h] = ids[i];
-    }
-  }
-  std::vector<std::uint64_t> keys_;
-  std::vector<std::int32_t> ids_;
-  std::size_t size_ = 0;
-  int shift_ = 64;
-};
 }  // namespace
 
 LatticeTets fill_octree(const surface::LinearTree<3>& t, const surface::Analysis& an, Label background,
@@ -74,7 +32,7 @@ LatticeTets fill_octree(const surface::LinearTree<3>& t, const surface::Analysis
   // tetrahedron, 3.5 times the final arrays) to a chunk's worth.
   constexpr std::size_t kChunk = 16384;
   LatticeTets out;
-  PointIndex index;
+  util::FlatKeyIndex index;  // point ids by packed lattice key (21-bit fields: never all bits set)
   std::vector<std::vector<Tet>> per_leaf(std::min(kChunk, t.size()));
   for (std::size_t first = 0; first < t.size(); first += kChunk) {
     const std::size_t last = std::min(t.size(), first + kChunk);

@@ -1,7 +1,6 @@
 #include "surface/analysis.hpp"
 
 #include <tbb/parallel_for.h>
-#include <tbb/parallel_sort.h>
 
 #include <algorithm>
 #include <chrono>
@@ -431,11 +430,6 @@ std::uint64_t element_key(int axis, const Point<3>& anchor, std::int32_t size) {
          static_cast<std::uint64_t>(axis) * 32 + static_cast<std::uint64_t>(level);
 }
 
-std::int64_t Analysis::find_edge(std::uint64_t key) const {
-  const auto it = std::lower_bound(edge_index.begin(), edge_index.end(), std::make_pair(key, std::int64_t(-1)));
-  return it != edge_index.end() && it->first == key ? it->second : -1;
-}
-
 std::size_t Analysis::splits() const {
   std::size_t n = 0;
   for (char c : split) n += c != 0;
@@ -648,11 +642,11 @@ Analysis analyse(const LinearTree<3>& t, const RootedGrid<3>& g, const octree::L
       for (std::int64_t l : {an.faces[k].below, an.faces[k].above})
         if (l >= 0) an.leaf_faces[static_cast<std::size_t>(fill[static_cast<std::size_t>(l)]++)] = static_cast<std::int32_t>(k);
   }
-  an.edge_index.resize(an.edges.size());
-  tbb::parallel_for(std::size_t(0), an.edges.size(), [&](std::size_t k) {
-    an.edge_index[k] = {element_key(an.edges[k].axis, an.edges[k].anchor, an.edges[k].length), static_cast<std::int64_t>(k)};
-  });
-  tbb::parallel_sort(an.edge_index.begin(), an.edge_index.end());
+  an.edge_index.reserve(an.edges.size());
+  for (std::size_t k = 0; k < an.edges.size(); ++k) {
+    bool added = false;
+    an.edge_index.find_or_add(element_key(an.edges[k].axis, an.edges[k].anchor, an.edges[k].length), static_cast<std::int32_t>(k), added);
+  }
 
   const double t1 = clock();
   std::atomic<std::int64_t> r_mat{0}, r_man{0}, r_int{0}, r_edge{0}, r_face{0}, r_cyc{0};

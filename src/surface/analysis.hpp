@@ -27,6 +27,7 @@
 #include "octree/label_summary.hpp"
 #include "octree/rooted_grid.hpp"
 #include "surface/skeleton.hpp"
+#include "util/flat_key_index.hpp"
 
 namespace hord::surface {
 
@@ -82,9 +83,9 @@ struct Analysis {
   // Minimal faces on the surface of each leaf, compressed rows (in face order).
   std::vector<std::int64_t> leaf_face_offsets;
   std::vector<std::int32_t> leaf_faces;
-  std::vector<std::pair<std::uint64_t, std::int64_t>> edge_index;  // (element_key, edge), sorted by key
+  util::FlatKeyIndex edge_index;  // element_key -> edge
   // The edge with this element_key, or -1.
-  std::int64_t find_edge(std::uint64_t key) const;
+  std::int64_t find_edge(std::uint64_t key) const { return edge_index.find(key); }
   std::vector<char> split;  // per leaf
   SplitReasons reasons;
   std::size_t splits() const;
