@@ -67,18 +67,10 @@ void OuterBoundary::build(const State& s, int root_level, std::int32_t cell, Fac
   const std::size_t ncells = static_cast<std::size_t>(per_axis_) * static_cast<std::size_t>(per_axis_) * static_cast<std::size_t>(per_axis_);
   // The outer faces, each at its lowest vertex, by chunks of vertices in
   // parallel, kept in vertex order (the lists are as a sequential build's).
-  constexpr std::size_t kChunk = 16384;
-  const std::size_t chunks = (s.pts.size() + kChunk - 1) / kChunk;
-  std::vector<std::vector<TriKey>> found(chunks);
-  tbb::parallel_for(std::size_t(0), chunks, [&](std::size_t ch) {
-    Star st;
-    FaceScratch fs;
-    const std::size_t end = std::min(s.pts.size(), (ch + 1) * kChunk);
-    for (std::size_t v = ch * kChunk; v < end; ++v) {
-      st.build(s, static_cast<std::int32_t>(v), fs);
-      for (const auto& f : st.faces)
-        if (f.l1 == kOutside && static_cast<std::int32_t>(v) < std::min(f.x, f.y)) found[ch].push_back(tri_key(static_cast<std::int32_t>(v), f.x, f.y));
-    }
+  std::vector<std::vector<TriKey>> found(star_chunks(s));
+  for_each_star(s, [&](std::size_t ch, std::int32_t v, const Star& st) {
+    for (const auto& f : st.faces)
+      if (f.l1 == kOutside && v < std::min(f.x, f.y)) found[ch].push_back(tri_key(v, f.x, f.y));
   });
   // Lists sized exactly (no doubling while they are filled).
   std::vector<std::int32_t> sizes(ncells, 0);

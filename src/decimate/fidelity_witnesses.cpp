@@ -176,21 +176,13 @@ void FidelityWitnesses::setup(const State& s, const detail::FidelityReference<3>
   // concatenated in chunk order.
   std::map<std::int32_t, std::vector<TriKey>> tris;
   {
-    constexpr std::size_t kChunk = 16384;
-    const std::size_t chunks = (s.pts.size() + kChunk - 1) / kChunk;
-    std::vector<std::vector<std::pair<std::int32_t, TriKey>>> found(chunks);
-    tbb::parallel_for(std::size_t(0), chunks, [&](std::size_t ch) {
-      Star st;
-      FaceScratch fs;
-      const std::size_t end = std::min(s.pts.size(), (ch + 1) * kChunk);
-      for (std::size_t v = ch * kChunk; v < end; ++v) {
-        st.build(s, static_cast<std::int32_t>(v), fs);
-        for (const auto& f : st.faces) {
-          if (f.l0 == f.l1 || static_cast<std::int32_t>(v) > std::min(f.x, f.y)) continue;
-          const TriKey k = tri_key(static_cast<std::int32_t>(v), f.x, f.y);
-          for (std::int32_t l : {f.l0, f.l1})
-            if (is_material(l)) found[ch].emplace_back(l, k);
-        }
+    std::vector<std::vector<std::pair<std::int32_t, TriKey>>> found(star_chunks(s));
+    for_each_star(s, [&](std::size_t ch, std::int32_t v, const Star& st) {
+      for (const auto& f : st.faces) {
+        if (f.l0 == f.l1 || v > std::min(f.x, f.y)) continue;
+        const TriKey k = tri_key(v, f.x, f.y);
+        for (std::int32_t l : {f.l0, f.l1})
+          if (is_material(l)) found[ch].emplace_back(l, k);
       }
     });
     for (auto& c : found) {

@@ -6,6 +6,8 @@
 // tetrahedra), so reading any point's position is always safe; tetrahedra and
 // per-vertex lists change only inside the region of the block being decimated.
 #pragma once
+#include <tbb/parallel_for.h>
+
 #include <algorithm>
 #include <array>
 #include <cstdint>
@@ -133,6 +135,24 @@ struct Star {
   }
   void build_faces(const State& s, FaceScratch& scratch) { faces_of(s, v, tets, faces, scratch); }
 };
+
+// Calls f(chunk, v, star of v) for every vertex: chunks of kStarChunk
+// consecutive vertices in parallel, each in vertex order, so per-chunk results
+// concatenated in chunk order come out in vertex order (as a sequential loop's).
+constexpr std::size_t kStarChunk = 16384;
+inline std::size_t star_chunks(const State& s) { return (s.pts.size() + kStarChunk - 1) / kStarChunk; }
+template <class F>
+void for_each_star(const State& s, F&& f) {
+  tbb::parallel_for(std::size_t(0), star_chunks(s), [&](std::size_t ch) {
+    Star st;
+    FaceScratch fs;
+    const std::size_t end = std::min(s.pts.size(), (ch + 1) * kStarChunk);
+    for (std::size_t v = ch * kStarChunk; v < end; ++v) {
+      st.build(s, static_cast<std::int32_t>(v), fs);
+      f(ch, static_cast<std::int32_t>(v), st);
+    }
+  });
+}
 
 // An axis-aligned box of the lattice: the region a block may read and edit.
 struct Region {
