@@ -177,6 +177,39 @@ TEST(Cli, NativeVoxelsAreTheReference) {
   EXPECT_NE(r.code, 0);
 }
 
+// Under --mm an unreachable bound is refused with the smallest bound in world
+// units, and that suggestion works as given.
+TEST(Cli, UnreachableBoundSuggestionIsInTheUsersUnits) {
+  auto ph = make_phantom("nested", 14);
+  ASSERT_TRUE(ph.ok());
+  auto im = std::get<Image3>(ph.value());
+  im.frame.spacing = {0.5, 0.5, 1.08};  // ratio 2.16; iso voxels of 0.5 mm
+  const auto img = tmp_path("aniso-mm.nii.gz");
+  ASSERT_TRUE(write_label_image(im, img).ok());
+  const auto out = tmp_path("aniso-mm.vtu");
+  std::filesystem::remove(out);
+  auto suggestion = [](const std::string& err) {
+    const auto at = err.find("use --hausdorff ");
+    return at == std::string::npos ? -1.0 : std::stod(err.substr(at + 16));
+  };
+  auto r = run(kCli, "mesh " + img + " -o " + out + " --hausdorff 0 -q");
+  ASSERT_NE(r.code, 0);
+  const double in_voxels = suggestion(r.err);
+  r = run(kCli, "mesh " + img + " -o " + out + " --hausdorff 0 --mm -q");
+  ASSERT_NE(r.code, 0);
+  EXPECT_TRUE(one_line(r.err)) << r.err;
+  EXPECT_NE(r.err.find("(world units, with --mm)"), std::string::npos) << r.err;
+  const double in_mm = suggestion(r.err);
+  ASSERT_GT(in_voxels, 0) << r.err;
+  // The same bound in both units (0.5 mm per voxel), rounded up to 0.01 mm.
+  EXPECT_NEAR(in_mm, 0.5 * in_voxels, 0.0101) << r.err;
+  EXPECT_GE(in_mm, 0.5 * in_voxels - 1e-12) << r.err;
+  EXPECT_FALSE(std::filesystem::exists(out));
+  r = run(kCli, "mesh " + img + " -o " + out + " --mm --hausdorff " + std::to_string(in_mm) + " -q");
+  EXPECT_EQ(r.code, 0) << r.err;
+  EXPECT_TRUE(std::filesystem::exists(out));
+}
+
 // Facet tags: on by default (report key "facet_tags", extra facet elements in
 // the .msh, a _facets.vtu, an .h5 next to the .xdmf), off with --no-facets.
 TEST(Cli, FacetTagsAndNoFacets) {

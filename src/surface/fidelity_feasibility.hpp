@@ -16,12 +16,14 @@ namespace hord::surface {
 template <int D>
 double smallest_guaranteed_bound(const IsoGrid<D>& iso);
 
-// The error for bounds (u units) that cannot be met.
+// The error for bounds (u units) that cannot be met. With world_unit > 0 (the
+// user's bounds are in world units, --mm, world_unit per u unit) it gives the
+// bounds, and the smallest one that works, in world units.
 template <int D>
-std::string unreachable_bound_message(const IsoGrid<D>& iso, double h_im, double h_mi);
+std::string unreachable_bound_message(const IsoGrid<D>& iso, double h_im, double h_mi, double world_unit = 0);
 
 // Throws Failure(unreachable_bound_message) when a bound is certainly out of reach.
 template <int D>
-void require_reachable_bounds(const IsoGrid<D>& iso, double h_im, double h_mi, Label background);
+void require_reachable_bounds(const IsoGrid<D>& iso, double h_im, double h_mi, Label background, double world_unit = 0);
 
 }  // namespace hord::surface

@@ -221,7 +221,7 @@ Refined refine(const IsoGrid<3>& grid, const RefineOptions& opt) {
   double t0 = now();
   rf.rooted = place_root(grid, opt.background, std::max(opt.h_im, opt.h_mi) + 1.0, &root_level);
   octree::LabelPyramid<3> pyramid(rf.rooted, root_level);
-  require_reachable_bounds(grid, opt.h_im, opt.h_mi, opt.background);
+  require_reachable_bounds(grid, opt.h_im, opt.h_mi, opt.background, opt.world_unit);
   rf.reference = detail::fidelity_reference(grid, opt.background, opt.native);
   const auto& ref = rf.reference;
   rf.stats.seconds.emplace_back("setup", now() - t0);
@@ -301,7 +301,7 @@ Refined refine(const IsoGrid<3>& grid, const RefineOptions& opt) {
     debug_memory("fidelity");
     std::size_t m = 0;
     for (char c : split) m += c != 0;
-    if (fv.violations > 0 && m == 0) throw Failure(unreachable_bound_message(grid, opt.h_im, opt.h_mi));
+    if (fv.violations > 0 && m == 0) throw Failure(unreachable_bound_message(grid, opt.h_im, opt.h_mi, opt.world_unit));
     if (std::getenv("HORD_DEBUG")) fmt::print(stderr, "round {}: fidelity splits {} ({:.2f}s)\n", rf.stats.rounds, m, now() - t);
     if (!m) {
       // Every local condition and both bounds hold. Verify the topology of the

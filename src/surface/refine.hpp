@@ -26,6 +26,9 @@ struct RefineOptions {
   // bound_background also the background's leaves (when they are output).
   int max_leaf_level = -1;
   bool bound_background = false;
+  // > 0: the user gave the bounds in world units (--mm), this many per iso
+  // voxel; messages then speak in world units.
+  double world_unit = 0;
   std::function<void(const std::string&, double)> progress;
 };
 
@@ -62,6 +65,7 @@ RefineOptions refine_options(const O& o, const IsoGrid<D>& iso) {
   ro.h_im = o.h_im / unit;
   ro.h_mi = o.h_mi / unit;
   ro.background = o.background;
+  ro.world_unit = o.mm ? unit : 0.0;
   ro.progress = o.progress;
   return ro;
 }

@@ -75,7 +75,7 @@ Refined2 refine_2d(const IsoGrid<2>& grid, const RefineOptions& opt) {
   double t0 = now();
   rf.rooted = place_root<2>(grid, opt.background, std::max(opt.h_im, opt.h_mi) + 1.0, &root_level);
   octree::LabelPyramid<2> pyramid(rf.rooted, root_level);
-  require_reachable_bounds(grid, opt.h_im, opt.h_mi, opt.background);
+  require_reachable_bounds(grid, opt.h_im, opt.h_mi, opt.background, opt.world_unit);
   rf.reference = detail::fidelity_reference(grid, opt.background, opt.native);
   const auto& ref = rf.reference;
   const TopologyInvariants image_topo = image_topology(grid, opt.background);
@@ -126,7 +126,7 @@ Refined2 refine_2d(const IsoGrid<2>& grid, const RefineOptions& opt) {
     t_fidelity += now() - t;
     std::size_t m = 0;
     for (char c : split) m += c != 0;
-    if (fv.violations > 0 && m == 0) throw Failure(unreachable_bound_message(grid, opt.h_im, opt.h_mi));
+    if (fv.violations > 0 && m == 0) throw Failure(unreachable_bound_message(grid, opt.h_im, opt.h_mi, opt.world_unit));
     if (m) {
       rf.stats.fidelity_splits += static_cast<std::int64_t>(m);
       split_and_balance(split);

@@ -108,9 +108,9 @@ MesherCase<D> decode_mesher_case(const std::uint8_t* data, std::size_t size, int
 // make_mesh must succeed (unless the image holds only background) and its
 // verification (hord check in process) must pass. A Hausdorff bound below
 // what the lattice can reach on non-integer spacing ratios is refused with the
-// smallest bound that works ("use --hausdorff X or more", X in isotropic
-// voxels): then X must be above the bound refused, and meshing with X must
-// succeed and pass.
+// smallest bound that works ("use --hausdorff X or more", X in the options'
+// units: isotropic voxels, or world units with --mm): then X must be above
+// the bound refused, and meshing with X must succeed and pass.
 template <int D>
 void require_mesh_guarantees(const MesherCase<D>& c, bool may_raise_bound = true) {
   const auto r = make_mesh(c.image, c.options);
@@ -120,8 +120,7 @@ void require_mesh_guarantees(const MesherCase<D>& c, bool may_raise_bound = true
     const auto use = e.find("use --hausdorff ");
     if (may_raise_bound && e.find("cannot be met against the native voxels") != std::string::npos &&
         use != std::string::npos) {
-      const double unit = c.options.mm ? c.image.frame.min_spacing() : 1.0;
-      const double x = std::stod(e.substr(use + 16)) * unit;
+      const double x = std::stod(e.substr(use + 16));  // in the options' units (world units with --mm)
       require(x > std::min(c.options.h_im, c.options.h_mi), "refused a bound at or above the one it suggests",
               e + " [" + c.describe() + "]");
       MesherCase<D> raised = c;
