@@ -1214,9 +1214,8 @@ std::unique_ptr<State> clash_state(bool with_t2) {
 
 TEST(Embedding, OuterBoundaryClashFindsATriangleCrossingAnotherPartOfTheBoundary) {
   auto s = clash_state(true);
-  FaceScratch fs;
   OuterBoundary ob;
-  ob.build(*s, 3, 8, fs);
+  ob.build(*s, 3, 8);
   const Region all;
   // Through T2's bottom and slanted faces.
   EXPECT_EQ(ob.clash(*s, tri_key(8, 9, 10), -1, all), Tri::yes);
@@ -1244,9 +1243,8 @@ TEST(Embedding, OuterBoundaryClashFindsATriangleCrossingAnotherPartOfTheBoundary
 TEST(Embedding, OuterBoundaryInsertAddsFacesAndDeadFacesStopCounting) {
   // Built without T2; T2 is added to the mesh afterwards.
   auto s = clash_state(false);
-  FaceScratch fs;
   OuterBoundary ob;
-  ob.build(*s, 3, 8, fs);
+  ob.build(*s, 3, 8);
   const Region all;
   const Cell t2 = orient_cell(kClashPts, {4, 5, 6, 7});
   s->tets.push_back(t2);
@@ -1306,17 +1304,25 @@ double depth_in_box(const P3& p, double lo, double hi) {
   for (int a = 0; a < 3; ++a) d = std::min({d, p[static_cast<std::size_t>(a)] - lo, hi - p[static_cast<std::size_t>(a)]});
   return d;
 }
+// The vertex deepest inside the box [4, 12]^3 (the first of the deepest).
+std::int32_t deepest_in_box(const State& s) {
+  std::int32_t deep = 0;
+  for (std::int32_t v = 0; v < static_cast<std::int32_t>(s.pts.size()); ++v)
+    if (depth_in_box(U(s, v), 4, 12) > depth_in_box(U(s, deep), 4, 12)) deep = v;
+  return deep;
+}
+// Is u on the box's face u_z = 4?
+bool on_bottom_face(const P3& u) { return u[2] == 4 && u[0] >= 4 && u[0] <= 12 && u[1] >= 4 && u[1] <= 12; }
 
 struct BoxCase {
   std::unique_ptr<Filled> f;
-  FaceScratch fs;
   FidelityWitnesses fw;
 };
 // Material 1 in the voxels [4,12)^3 of a 16^3 image (u-space box [4,12]^3), filled with h = 1.
 std::unique_ptr<BoxCase> box_case() {
   auto c = std::make_unique<BoxCase>();
   c->f = fill_image(box_image(16, 4, 12), 1.0);
-  c->fw.setup(*c->f->s, c->f->rf.reference, 1.0, 1.0, 0, c->fs);
+  c->fw.setup(*c->f->s, c->f->rf.reference, 1.0, 1.0, 0);
   return c;
 }
 }  // namespace
@@ -1333,7 +1339,7 @@ TEST(FidelityWitnesses, MeshToImageAcceptsTrianglesOnTheVoxelFaces) {
   std::int32_t lo = -1, right = -1, up = -1;
   for (std::int32_t v = 0; v < static_cast<std::int32_t>(s.pts.size()); ++v) {
     const P3 u = U(s, v);
-    if (u[2] != 4 || u[0] < 4 || u[0] > 12 || u[1] < 4 || u[1] > 12) continue;
+    if (!on_bottom_face(u)) continue;
     if (lo < 0 || u[0] + u[1] < U(s, lo)[0] + U(s, lo)[1]) lo = v;
     if (right < 0 || u[0] - u[1] > U(s, right)[0] - U(s, right)[1]) right = v;
     if (up < 0 || u[1] - u[0] > U(s, up)[1] - U(s, up)[0]) up = v;
@@ -1348,14 +1354,12 @@ TEST(FidelityWitnesses, MeshToImageRejectsATriangleFartherThanTheBound) {
   // The deepest vertex (4 voxels inside the box: more than h(M,I) = 1 from
   // every voxel face of material 1, which are the box's faces) and two
   // vertices of the face u_z = 4.
-  std::int32_t deep = 0;
-  for (std::int32_t v = 0; v < static_cast<std::int32_t>(s.pts.size()); ++v)
-    if (depth_in_box(U(s, v), 4, 12) > depth_in_box(U(s, deep), 4, 12)) deep = v;
+  const std::int32_t deep = deepest_in_box(s);
   ASSERT_GT(depth_in_box(U(s, deep), 4, 12), 2.0);
   std::vector<std::int32_t> face;
   for (std::int32_t v = 0; v < static_cast<std::int32_t>(s.pts.size()) && face.size() < 2; ++v) {
     const P3 u = U(s, v);
-    if (u[2] == 4 && u[0] >= 4 && u[0] <= 12 && u[1] >= 4 && u[1] <= 12) face.push_back(v);
+    if (on_bottom_face(u)) face.push_back(v);
   }
   ASSERT_EQ(face.size(), 2u);
   const TriKey t = tri_key(deep, face[0], face[1]);
@@ -1374,9 +1378,7 @@ TEST(FidelityWitnesses, ImageToMeshRejectsUncoveringAVoxelFace) {
   // material 1 (computed here by brute force): the rule must refuse.
   auto c = box_case();
   const State& s = *c->f->s;
-  std::int32_t deep = 0;
-  for (std::int32_t v = 0; v < static_cast<std::int32_t>(s.pts.size()); ++v)
-    if (depth_in_box(U(s, v), 4, 12) > depth_in_box(U(s, deep), 4, 12)) deep = v;
+  const std::int32_t deep = deepest_in_box(s);
   const auto tris = interface_triangles(s);
   std::vector<std::int32_t> boundary;
   for (const auto& m : tris) boundary.insert(boundary.end(), {m.t.a, m.t.b, m.t.c});

@@ -277,10 +277,9 @@ struct Decimator {
   static double wall() { return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count(); }
 
   void run() {
-    FaceScratch scratch;
     const double w0 = wall();
     const std::uint64_t c0 = __rdtsc();
-    fidelity.setup(s, *in.ref, opt.h_im, opt.h_mi, opt.background, scratch);
+    fidelity.setup(s, *in.ref, opt.h_im, opt.h_mi, opt.background);
     const std::uint64_t c1 = __rdtsc();
     leaves.setup(s, *in.tree);
     const std::uint64_t c2 = __rdtsc();
@@ -289,7 +288,7 @@ struct Decimator {
     std::int32_t block = std::min<std::int32_t>(opt.block_voxels, std::max(1, root_half / 2));
     // Outer-boundary cells must divide the region bounds (multiples of the block size in half voxels).
     const std::int32_t cell = std::min<std::int32_t>(8, block);
-    outer.build(s, root_level, cell, scratch);
+    outer.build(s, root_level, cell);
     const std::uint64_t c3 = __rdtsc();
     std::uint64_t phase = 0;
     double pass_start = wall();
@@ -361,9 +360,10 @@ struct Decimator {
     auto sec = [&](std::uint64_t c) { return static_cast<double>(c) / tsc; };
     st.seconds = {{"setup_fidelity", sec(c1 - c0)}, {"setup_leaves", sec(c2 - c1)}, {"setup_outer", sec(c3 - c2)},
                   {"collapses", sec(c4 - c3)}};
-    st.bytes = static_cast<std::int64_t>(s.pts.size() * (sizeof(L3) + sizeof(Vec<3>) + 4 + 1 + 8 + 8 + 1) +
-                                         s.tets.size() * (sizeof(s.tets[0]) + 4 + 1) + s.inc.bytes() + fidelity.bytes() +
-                                         leaves.bytes() + outer.bytes());
+    // Points: lattice and u-space positions, hint, dead, changed, tried, deferred; tetrahedra: vertices, label, alive.
+    const std::size_t point_bytes = s.pts.size() * (sizeof(L3) + sizeof(Vec<3>) + 4 + 1 + 8 + 8 + 1);
+    const std::size_t tet_bytes = s.tets.size() * (sizeof(s.tets[0]) + 4 + 1);
+    st.bytes = static_cast<std::int64_t>(point_bytes + tet_bytes + s.inc.bytes() + fidelity.bytes() + leaves.bytes() + outer.bytes());
     {
       static const char* outcome[] = {"accepted", "rejected_quality", "rejected_stratum", "rejected_link", "rejected_embedding",
                                       "rejected_mesh_to_image", "rejected_image_to_mesh", "rejected_manifold", "rejected_edge_length",
@@ -397,7 +397,7 @@ struct Decimator {
     if (std::getenv("HORD_PROFILE")) {
       auto mb = [](std::size_t b) { return static_cast<double>(b) / 1048576.0; };
       std::fprintf(stderr, "  bytes: points %.0f tets %.0f incidence %.0f fidelity %.0f (%zu entries) leaves %.0f outer %.0f MB\n",
-                   mb(s.pts.size() * (sizeof(L3) + sizeof(Vec<3>) + 4 + 1 + 8 + 8 + 1)), mb(s.tets.size() * (sizeof(s.tets[0]) + 4 + 1)),
+                   mb(point_bytes), mb(tet_bytes),
                    mb(s.inc.bytes()), mb(fidelity.bytes()), fidelity.entries(), mb(leaves.bytes()), mb(outer.bytes()));
       auto g = [](std::uint64_t c) { return static_cast<double>(c) * 1e-9; };
       std::fprintf(stderr, "  setup: fidelity %.2f leaves %.2f outer %.2f Gcycles; loop %.2f Gcycles\n", g(c1 - c0), g(c2 - c1),

@@ -4,7 +4,6 @@
 
 #include <cmath>
 #include <numbers>
-#include <optional>
 
 #include "geometry/distance.hpp"
 #include "geometry/intersect.hpp"
@@ -46,22 +45,32 @@ bool strictly_one_side(const State& s, const TriKey& t, const TriKey& o, std::in
   }
   return true;
 }
-}  // namespace
 
-template <class F>
-void OuterBoundary::for_cells(const State& s, const TriKey& t, F&& f) const {
-  L3 lo = s.pts[static_cast<std::size_t>(t.a)], hi = lo;
+// The lattice box of triangle t.
+void box_of(const State& s, const TriKey& t, L3& lo, L3& hi) {
+  lo = hi = s.pts[static_cast<std::size_t>(t.a)];
   for (auto v : {t.b, t.c})
     for (int k = 0; k < 3; ++k)
       lo[k] = std::min(lo[k], s.pts[static_cast<std::size_t>(v)][k]), hi[k] = std::max(hi[k], s.pts[static_cast<std::size_t>(v)][k]);
+}
+}  // namespace
+
+L3 OuterBoundary::cell_origin(std::size_t c) const {
+  const std::size_t n = static_cast<std::size_t>(per_axis_);
+  return {static_cast<std::int32_t>(c % n) * cell_, static_cast<std::int32_t>((c / n) % n) * cell_, static_cast<std::int32_t>(c / (n * n)) * cell_};
+}
+
+template <class F>
+void OuterBoundary::for_cells(const State& s, const TriKey& t, F&& f) const {
+  L3 lo, hi;
+  box_of(s, t, lo, hi);
   for (std::int32_t z = lo[2] / cell_; z <= hi[2] / cell_; ++z)
     for (std::int32_t y = lo[1] / cell_; y <= hi[1] / cell_; ++y)
       for (std::int32_t x = lo[0] / cell_; x <= hi[0] / cell_; ++x)
         f(static_cast<std::size_t>(x) + static_cast<std::size_t>(per_axis_) * (static_cast<std::size_t>(y) + static_cast<std::size_t>(per_axis_) * static_cast<std::size_t>(z)));
 }
 
-void OuterBoundary::build(const State& s, int root_level, std::int32_t cell, FaceScratch& scratch) {
-  (void)scratch;
+void OuterBoundary::build(const State& s, int root_level, std::int32_t cell) {
   cell_ = cell;
   per_axis_ = std::max<std::int32_t>(1, ((std::int32_t(2) << root_level) + cell_) / cell_);
   const std::size_t ncells = static_cast<std::size_t>(per_axis_) * static_cast<std::size_t>(per_axis_) * static_cast<std::size_t>(per_axis_);
@@ -87,9 +96,7 @@ void OuterBoundary::build(const State& s, int root_level, std::int32_t cell, Fac
 // to the cell, relative to the cell's low corner (4 bits each for lo and hi,
 // cells are at most 8 half voxels), and whether the box reaches below the cell.
 std::int32_t OuterBoundary::pack_box(const L3& lo, const L3& hi, std::size_t c) const {
-  const std::int32_t o[3] = {static_cast<std::int32_t>(c % static_cast<std::size_t>(per_axis_)) * cell_,
-                             static_cast<std::int32_t>((c / static_cast<std::size_t>(per_axis_)) % static_cast<std::size_t>(per_axis_)) * cell_,
-                             static_cast<std::int32_t>(c / (static_cast<std::size_t>(per_axis_) * static_cast<std::size_t>(per_axis_))) * cell_};
+  const L3 o = cell_origin(c);
   std::uint32_t bits = 0;
   for (int k = 0; k < 3; ++k) {
     const std::uint32_t l = static_cast<std::uint32_t>(std::clamp(lo[k] - o[k], 0, cell_));
@@ -101,10 +108,8 @@ std::int32_t OuterBoundary::pack_box(const L3& lo, const L3& hi, std::size_t c) 
 }
 
 void OuterBoundary::insert(const State& s, const TriKey& t, std::vector<std::size_t>* dirty) {
-  L3 lo = s.pts[static_cast<std::size_t>(t.a)], hi = lo;
-  for (auto v : {t.b, t.c})
-    for (int k = 0; k < 3; ++k)
-      lo[k] = std::min(lo[k], s.pts[static_cast<std::size_t>(v)][k]), hi[k] = std::max(hi[k], s.pts[static_cast<std::size_t>(v)][k]);
+  L3 lo, hi;
+  box_of(s, t, lo, hi);
   for_cells(s, t, [&](std::size_t c) {
     for (auto x : {t.a, t.b, t.c, pack_box(lo, hi, c)}) cells_.add(c, x);
     if (dirty) dirty->push_back(c);
@@ -148,16 +153,12 @@ Tri OuterBoundary::is_outer(const State& s, const TriKey& t, const Region& r) co
 Tri OuterBoundary::clash(const State& s, const TriKey& t, std::int32_t dying, const Region& r) const {
   Tri out = Tri::no;
   auto P = [&](std::int32_t v) { return i3(s.pts[static_cast<std::size_t>(v)]); };
-  L3 tlo = s.pts[static_cast<std::size_t>(t.a)], thi = tlo;
-  for (auto v : {t.b, t.c})
-    for (int k = 0; k < 3; ++k)
-      tlo[k] = std::min(tlo[k], s.pts[static_cast<std::size_t>(v)][k]), thi[k] = std::max(thi[k], s.pts[static_cast<std::size_t>(v)][k]);
+  L3 tlo, thi;
+  box_of(s, t, tlo, thi);
   for_cells(s, t, [&](std::size_t c) {
     if (out == Tri::yes) return;
     // t's box relative to the cell's low corner.
-    const std::int32_t o3[3] = {static_cast<std::int32_t>(c % static_cast<std::size_t>(per_axis_)) * cell_,
-                                static_cast<std::int32_t>((c / static_cast<std::size_t>(per_axis_)) % static_cast<std::size_t>(per_axis_)) * cell_,
-                                static_cast<std::int32_t>(c / (static_cast<std::size_t>(per_axis_) * static_cast<std::size_t>(per_axis_))) * cell_};
+    const L3 o3 = cell_origin(c);
     std::int32_t rlo[3], rhi[3];
     bool t_below[3];
     for (int k = 0; k < 3; ++k) rlo[k] = tlo[k] - o3[k], rhi[k] = thi[k] - o3[k], t_below[k] = rlo[k] < 0;
@@ -230,15 +231,15 @@ bool no_fold(const State& s, std::int32_t a, std::int32_t b, const Star& sa) {
       }
   }
   sort_unique(edges);
-  std::array<std::int32_t, 64> ov{};
+  thread_local std::vector<std::int32_t> ov;  // distinct opposite vertices around the edge
   for (const auto& [p, q] : edges) {
     // The tetrahedra around (p, q) after the collapse: every one holds the end
     // that is not b (neither end is a), so that end's list has them all, once;
     // those holding a are moved to b, those holding a and b die.
     const std::int32_t w = p == b ? q : p;
     double sum = 0;
-    int n = 0, m = 0;
-    bool overflow = false;
+    int n = 0;
+    ov.clear();
     for (const std::int32_t* it = s.inc.begin(static_cast<std::size_t>(w)); it != s.inc.end(static_cast<std::size_t>(w)); ++it) {
       const std::int32_t t = *it;
       if (!s.alive[static_cast<std::size_t>(t)]) continue;
@@ -266,16 +267,12 @@ bool no_fold(const State& s, std::int32_t a, std::int32_t b, const Star& sa) {
       const auto w0 = perp(o[0]), w1 = perp(o[1]);
       const auto cr = geom::cross(w0, w1);
       sum += std::atan2(std::sqrt(geom::dot<3>(cr, cr)), geom::dot<3>(w0, w1));
-      for (auto v : o) {
-        if (std::find(ov.begin(), ov.begin() + m, v) != ov.begin() + m) continue;
-        if (m == static_cast<int>(ov.size())) overflow = true;
-        else ov[static_cast<std::size_t>(m++)] = v;
-      }
+      for (auto v : o)
+        if (std::find(ov.begin(), ov.end(), v) == ov.end()) ov.push_back(v);
       ++n;
     }
-    if (overflow) return false;  // more than 64 faces around one edge: refuse, conservatively
     // Faces around the edge = distinct opposite vertices; a closed cycle has as many as tets.
-    const bool interior = m == n;
+    const bool interior = static_cast<int>(ov.size()) == n;
     const double two_pi = 2 * std::numbers::pi;
     if (interior ? std::abs(sum - two_pi) > 1e-6 : sum > two_pi - 1e-9) return false;
   }

@@ -20,7 +20,7 @@ enum class Tri : std::uint8_t { yes, no, unknown };  // unknown: it would read o
 class OuterBoundary {
  public:
   // `cell` in half voxels; it must divide the block regions' bounds.
-  void build(const State& s, int root_level, std::int32_t cell, FaceScratch& scratch);
+  void build(const State& s, int root_level, std::int32_t cell);
   // Adds t; the cells it was added to are appended to `dirty` (if given).
   void insert(const State& s, const TriKey& t, std::vector<std::size_t>* dirty = nullptr);
   // Drops the faces no longer on the outer boundary from `cells` (between
@@ -42,6 +42,7 @@ class OuterBoundary {
   // (pack_box), so the box test reads the cell's own list, not far points.
   static constexpr int kRecord = 4;
   std::int32_t pack_box(const L3& lo, const L3& hi, std::size_t c) const;
+  L3 cell_origin(std::size_t c) const;  // the low corner of cell c
   std::int32_t cell_ = 8, per_axis_ = 1;
   VertexLists cells_;  // cell -> records
 };

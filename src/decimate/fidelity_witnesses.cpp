@@ -145,8 +145,9 @@ void FidelityWitnesses::add_refs(std::int32_t id) {
 }
 
 void FidelityWitnesses::setup(const State& s, const detail::FidelityReference<3>& ref, double h_im, double h_mi,
-                              Label background, FaceScratch& scratch) {
-  const double t_start = std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
+                              Label background) {
+  auto clock = [] { return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count(); };
+  const double t_start = clock();
   static std::atomic<std::uint64_t> setups{0};
   generation_ = ++setups;
   ref_ = &ref;
@@ -158,9 +159,8 @@ void FidelityWitnesses::setup(const State& s, const detail::FidelityReference<3>
     for (std::int32_t l : {static_cast<std::int32_t>(f.below), static_cast<std::int32_t>(f.above)})
       if (is_material(l)) faces_of_material[l].push_back(static_cast<std::int32_t>(i));
   }
-  auto clock = [] { return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count(); };
   const bool profile = std::getenv("HORD_PROFILE") != nullptr;
-  double t0 = clock();
+  const double t0 = clock();
   // The materials are independent: their targets, and below their witnesses,
   // are built in parallel, then committed in label order (deterministic).
   std::vector<std::pair<std::int32_t, const std::vector<std::int32_t>*>> mats;
@@ -190,7 +190,6 @@ void FidelityWitnesses::setup(const State& s, const detail::FidelityReference<3>
       c = {};
     }
   }
-  (void)scratch;
   const double t2 = clock();
   entries_of_.init(s.pts.size());
   frozen_.assign(s.pts.size(), 0);

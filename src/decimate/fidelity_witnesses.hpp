@@ -38,8 +38,7 @@ struct MovedTriangle {
 
 class FidelityWitnesses {
  public:
-  void setup(const State& s, const detail::FidelityReference<3>& ref, double h_im, double h_mi, Label background,
-             FaceScratch& scratch);
+  void setup(const State& s, const detail::FidelityReference<3>& ref, double h_im, double h_mi, Label background);
   bool frozen(std::int32_t v) const { return frozen_[static_cast<std::size_t>(v)] != 0; }
 
   bool mesh_to_image_ok(const State& s, const std::vector<MovedTriangle>& moved) const;

@@ -21,7 +21,6 @@ std::uint64_t pack(const octree::Lattice<3>& p) {
   return static_cast<std::uint64_t>(p[0]) | static_cast<std::uint64_t>(p[1]) << 21 | static_cast<std::uint64_t>(p[2]) << 42;
 }
 geom::I3 i3(const octree::Lattice<3>& p) { return {p[0], p[1], p[2]}; }
-
 }  // namespace
 
 LatticeTets fill_octree(const surface::LinearTree<3>& t, const surface::Analysis& an, Label background,

@@ -21,7 +21,6 @@
 #include <array>
 #include <cstdint>
 #include <string>
-#include <unordered_map>
 #include <vector>
 
 #include "octree/label_summary.hpp"
