@@ -4,9 +4,11 @@
 #pragma once
 #include <tbb/combinable.h>
 #include <tbb/parallel_for.h>
+#include <tbb/parallel_sort.h>
 
 #include <algorithm>
 #include <atomic>
+#include <bit>
 #include <cmath>
 #include <limits>
 #include <unordered_set>
@@ -211,49 +213,78 @@ struct FacetTargets {
       std::int64_t a, b;
       std::int32_t facet, other;
     };
-    std::vector<Inc> inc;
-    for (std::size_t k = 0; k < ids.size(); ++k) {
+    std::vector<Inc> inc(ids.size() * (D == 3 ? 3 : 2));
+    auto incidences = [&](std::size_t k) {
       const auto& v = facets[static_cast<std::size_t>(ids[k])].v;
       if constexpr (D == 3) {
         for (int e = 0; e < 3; ++e) {
           const std::int32_t x = v[e], y = v[(e + 1) % 3];
-          inc.push_back({std::min(x, y), std::max(x, y), static_cast<std::int32_t>(k), v[(e + 2) % 3]});
+          inc[3 * k + static_cast<std::size_t>(e)] = {std::min(x, y), std::max(x, y), static_cast<std::int32_t>(k), v[(e + 2) % 3]};
         }
       } else {
-        inc.push_back({v[0], -1, static_cast<std::int32_t>(k), v[1]});
-        inc.push_back({v[1], -1, static_cast<std::int32_t>(k), v[0]});
+        inc[2 * k] = {v[0], -1, static_cast<std::int32_t>(k), v[1]};
+        inc[2 * k + 1] = {v[1], -1, static_cast<std::int32_t>(k), v[0]};
       }
+    };
+    // (a, b, facet) is unique, so the sorted order does not depend on the sort.
+    auto less = [](const Inc& x, const Inc& y) { return std::tie(x.a, x.b, x.facet) < std::tie(y.a, y.b, y.facet); };
+    const bool parallel = ids.size() >= 4096;
+    if (parallel) {
+      tbb::parallel_for(std::size_t(0), ids.size(), incidences);
+      tbb::parallel_sort(inc.begin(), inc.end(), less);
+    } else {
+      for (std::size_t k = 0; k < ids.size(); ++k) incidences(k);
+      std::sort(inc.begin(), inc.end(), less);
     }
-    std::sort(inc.begin(), inc.end(), [](const Inc& x, const Inc& y) {
-      return std::tie(x.a, x.b, x.facet) < std::tie(y.a, y.b, y.facet);
-    });
-    for (std::size_t b = 0; b < inc.size();) {
-      std::size_t e = b;
-      while (e < inc.size() && inc[e].a == inc[b].a && inc[e].b == inc[b].b) ++e;
+    // Groups of incidences on one element; per incidence, which others of its
+    // group form a convex pair with it (bit j - group start), found in parallel.
+    std::vector<std::size_t> starts;
+    for (std::size_t b = 0; b < inc.size(); ++b)
+      if (b == 0 || inc[b].a != inc[b - 1].a || inc[b].b != inc[b - 1].b) starts.push_back(b);
+    starts.push_back(inc.size());
+    auto convex = [&](std::size_t i, std::size_t j) {
+      if constexpr (D == 3) {
+        const auto A = ip(static_cast<std::int32_t>(inc[i].a)), B = ip(static_cast<std::int32_t>(inc[i].b));
+        return convex_pair(A, B, ip(inc[i].other), ip(inc[j].other));
+      } else {
+        const auto S = ip(static_cast<std::int32_t>(inc[i].a)), A = ip(inc[i].other), B = ip(inc[j].other);
+        // A-S-B collinear with S between A and B: the union is one segment.
+        const geom::i128 cr = geom::i128(S[0] - A[0]) * (B[1] - A[1]) - geom::i128(S[1] - A[1]) * (B[0] - A[0]);
+        const geom::i128 dt = geom::i128(S[0] - A[0]) * (B[0] - S[0]) + geom::i128(S[1] - A[1]) * (B[1] - S[1]);
+        return cr == 0 && dt > 0;
+      }
+    };
+    std::vector<std::uint64_t> pairs(inc.size(), 0);
+    auto group = [&](std::size_t g) {
+      const std::size_t b = starts[g], e = starts[g + 1];
+      if (e - b > 64) return;  // paired below, one by one
       for (std::size_t i = b; i < e; ++i)
-        for (std::size_t j = b; j < e; ++j) {
-          if (i == j) continue;
-          bool ok;
-          if constexpr (D == 3) {
-            const auto A = ip(static_cast<std::int32_t>(inc[i].a)), B = ip(static_cast<std::int32_t>(inc[i].b));
-            const auto C = ip(inc[i].other), Dd = ip(inc[j].other);
-            ok = convex_pair(A, B, C, Dd);
-          } else {
-            const auto S = ip(static_cast<std::int32_t>(inc[i].a)), A = ip(inc[i].other), B = ip(inc[j].other);
-            // A-S-B collinear with S between A and B: the union is one segment.
-            const geom::i128 cr = geom::i128(S[0] - A[0]) * (B[1] - A[1]) - geom::i128(S[1] - A[1]) * (B[0] - A[0]);
-            const geom::i128 dt = geom::i128(S[0] - A[0]) * (B[0] - S[0]) + geom::i128(S[1] - A[1]) * (B[1] - S[1]);
-            ok = cr == 0 && dt > 0;
-          }
-          if (!ok) continue;
-          auto& slots = partners[static_cast<std::size_t>(inc[i].facet)];
-          for (auto& s : slots)
-            if (s < 0) {
-              s = inc[j].facet;
-              break;
-            }
+        for (std::size_t j = b; j < e; ++j)
+          if (i != j && convex(i, j)) pairs[i] |= std::uint64_t(1) << (j - b);
+    };
+    const std::size_t groups = starts.size() - 1;
+    if (parallel)
+      tbb::parallel_for(std::size_t(0), groups, group);
+    else
+      for (std::size_t g = 0; g < groups; ++g) group(g);
+    // Slots filled in element order, as found.
+    auto add = [&](std::size_t i, std::size_t j) {
+      for (auto& slot : partners[static_cast<std::size_t>(inc[i].facet)])
+        if (slot < 0) {
+          slot = inc[j].facet;
+          break;
         }
-      b = e;
+    };
+    for (std::size_t g = 0; g < groups; ++g) {
+      const std::size_t b = starts[g], e = starts[g + 1];
+      for (std::size_t i = b; i < e; ++i) {
+        if (e - b > 64) {
+          for (std::size_t j = b; j < e; ++j)
+            if (i != j && convex(i, j)) add(i, j);
+          continue;
+        }
+        for (std::uint64_t bits = pairs[i]; bits; bits &= bits - 1) add(i, b + static_cast<std::size_t>(std::countr_zero(bits)));
+      }
     }
   }
 

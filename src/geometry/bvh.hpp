@@ -1,7 +1,11 @@
 // A bounding-volume hierarchy over primitives given by their boxes, in flat
 // arrays, for nearest-primitive and box-overlap queries. Built by recursive
-// median splits on the longest axis; deterministic.
+// median splits on the longest axis; deterministic. The tree's shape depends on
+// the primitive count alone, so every node's index is known before it is built
+// (preorder) and large halves are built in parallel with the same result.
 #pragma once
+#include <tbb/parallel_invoke.h>
+
 #include <algorithm>
 #include <array>
 #include <cstdint>
@@ -31,11 +35,19 @@ struct Bvh {
     std::iota(order.begin(), order.end(), 0);
     nodes.clear();
     if (n == 0) return;
-    nodes.reserve(static_cast<std::size_t>(2 * n / kLeafSize + 2));
+    nodes.resize(static_cast<std::size_t>(node_count(n)));
     std::vector<P<D>> cen(lo.size());
     for (std::size_t i = 0; i < lo.size(); ++i)
       for (int a = 0; a < D; ++a) cen[i][a] = 0.5 * (lo[i][a] + hi[i][a]);
-    build_node(0, n, lo, hi, cen);
+    build_node(0, 0, n, lo, hi, cen);
+  }
+
+  // Nodes of the tree over n primitives: one leaf up to kLeafSize, else the
+  // node and its two subtrees over floor(n/2) and ceil(n/2). Computed with
+  // (count(m), count(m+1)) from m = floor(n/2) down, in O(log n).
+  static std::int32_t node_count(std::int32_t n) {
+    if (n <= 0) return 0;
+    return count_pair(n).first;
   }
 
   // Calls visit(i) -> squared distance for primitives that may be nearer than
@@ -73,7 +85,8 @@ struct Bvh {
     return {best, best_id};
   }
 
-  // Calls f(i) for every primitive whose box overlaps [lo, hi] (closed).
+  // Calls f(i) for every primitive whose box overlaps [lo, hi] (closed), and
+  // for the others of the leaves holding one: candidates, to test exactly.
   template <class F>
   void overlapping(const P<D>& lo, const P<D>& hi, F&& f) const {
     if (nodes.empty()) return;
@@ -96,10 +109,21 @@ struct Bvh {
   }
 
  private:
-  std::int32_t build_node(std::int32_t b, std::int32_t e, const std::vector<P<D>>& lo, const std::vector<P<D>>& hi,
-                          const std::vector<P<D>>& cen) {
-    const auto id = static_cast<std::int32_t>(nodes.size());
-    nodes.emplace_back();
+  // Below this many primitives a subtree is built by the calling thread.
+  static constexpr std::int32_t kParallelGrain = 1 << 14;
+
+  static std::pair<std::int32_t, std::int32_t> count_pair(std::int32_t m) {
+    auto direct = [](auto&& self, std::int32_t k) -> std::int32_t {
+      return k <= kLeafSize ? 1 : 1 + self(self, k / 2) + self(self, k - k / 2);
+    };
+    if (m <= 4 * kLeafSize) return {direct(direct, m), direct(direct, m + 1)};
+    const auto [c, c1] = count_pair(m / 2);  // count(k), count(k + 1), k = m / 2
+    if (m % 2 == 0) return {1 + 2 * c, 1 + c + c1};  // count(2k), count(2k + 1)
+    return {1 + c + c1, 1 + 2 * c1};                 // count(2k + 1), count(2k + 2)
+  }
+
+  void build_node(std::int32_t id, std::int32_t b, std::int32_t e, const std::vector<P<D>>& lo, const std::vector<P<D>>& hi,
+                  const std::vector<P<D>>& cen) {
     Node nd;
     nd.lo.fill(std::numeric_limits<double>::infinity());
     nd.hi.fill(-std::numeric_limits<double>::infinity());
@@ -116,7 +140,7 @@ struct Bvh {
     if (e - b <= kLeafSize) {
       nd.begin = b, nd.end = e;
       nodes[static_cast<std::size_t>(id)] = nd;
-      return id;
+      return;
     }
     int axis = 0;
     for (int a = 1; a < D; ++a)
@@ -126,12 +150,17 @@ struct Bvh {
       const double cx = cen[static_cast<std::size_t>(x)][axis], cy = cen[static_cast<std::size_t>(y)][axis];
       return cx < cy || (cx == cy && x < y);
     });
+    nd.left = id + 1;
+    nd.right = id + 1 + node_count(m - b);
     nodes[static_cast<std::size_t>(id)] = nd;
-    const std::int32_t l = build_node(b, m, lo, hi, cen);
-    const std::int32_t r = build_node(m, e, lo, hi, cen);
-    nodes[static_cast<std::size_t>(id)].left = l;
-    nodes[static_cast<std::size_t>(id)].right = r;
-    return id;
+    auto left = [&] { build_node(nd.left, b, m, lo, hi, cen); };
+    auto right = [&] { build_node(nd.right, m, e, lo, hi, cen); };
+    if (e - b >= kParallelGrain) {
+      tbb::parallel_invoke(left, right);
+    } else {
+      left();
+      right();
+    }
   }
 };
 

@@ -1,0 +1,156 @@
+// The bounding-volume hierarchy and the mesh targets of the distance engine:
+// built in parallel, they must equal the one-thread build exactly (the
+// mesher's output may not depend on the thread count), and answer queries
+// like brute force.
+#include <gtest/gtest.h>
+#include <tbb/task_arena.h>
+
+#include <random>
+
+#include "check/distance_engine.hpp"
+#include "geometry/bvh.hpp"
+
+namespace hord {
+namespace {
+
+using geom::Bvh;
+using geom::P;
+
+struct Boxes {
+  std::vector<P<3>> lo, hi;
+};
+
+Boxes random_boxes(std::size_t n, unsigned seed) {
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<double> pos(0.0, 100.0), ext(0.0, 2.0);
+  Boxes b;
+  for (std::size_t i = 0; i < n; ++i) {
+    P<3> l{}, h{};
+    for (int a = 0; a < 3; ++a) {
+      // Coarse positions: many equal centres, which the median split must order.
+      l[a] = std::floor(pos(rng));
+      h[a] = l[a] + std::floor(ext(rng));
+    }
+    b.lo.push_back(l);
+    b.hi.push_back(h);
+  }
+  return b;
+}
+
+Bvh<3> build_with(int threads, const Boxes& b) {
+  Bvh<3> t;
+  tbb::task_arena arena(threads);
+  arena.execute([&] { t.build(b.lo, b.hi); });
+  return t;
+}
+
+// The node count by the definition (one leaf up to kLeafSize, else two halves).
+std::int32_t count_by_definition(std::int32_t n) {
+  if (n <= 0) return 0;
+  if (n <= Bvh<3>::kLeafSize) return 1;
+  return 1 + count_by_definition(n / 2) + count_by_definition(n - n / 2);
+}
+
+TEST(Bvh, NodeCountMatchesTheRecursiveDefinition) {
+  for (std::int32_t n = 0; n <= 3000; ++n) ASSERT_EQ(Bvh<3>::node_count(n), count_by_definition(n)) << n;
+  for (std::int32_t n : {65535, 65536, 65537, 1000001}) EXPECT_EQ(Bvh<3>::node_count(n), count_by_definition(n)) << n;
+}
+
+TEST(Bvh, ParallelBuildEqualsTheOneThreadBuild) {
+  const Boxes b = random_boxes(100000, 7);
+  const Bvh<3> one = build_with(1, b), two = build_with(2, b);
+  ASSERT_EQ(one.nodes.size(), static_cast<std::size_t>(Bvh<3>::node_count(100000)));
+  ASSERT_EQ(one.nodes.size(), two.nodes.size());
+  EXPECT_EQ(one.order, two.order);
+  for (std::size_t k = 0; k < one.nodes.size(); ++k) {
+    const auto &x = one.nodes[k], &y = two.nodes[k];
+    ASSERT_TRUE(x.lo == y.lo && x.hi == y.hi && x.left == y.left && x.right == y.right && x.begin == y.begin && x.end == y.end) << k;
+  }
+  // Every primitive in exactly one leaf, inside its leaf's box.
+  std::vector<int> seen(100000, 0);
+  for (const auto& nd : one.nodes) {
+    if (nd.left >= 0) continue;
+    for (std::int32_t k = nd.begin; k < nd.end; ++k) {
+      const auto i = static_cast<std::size_t>(one.order[static_cast<std::size_t>(k)]);
+      ++seen[i];
+      for (int a = 0; a < 3; ++a) EXPECT_TRUE(nd.lo[a] <= b.lo[i][a] && b.hi[i][a] <= nd.hi[a]);
+    }
+  }
+  for (int s : seen) ASSERT_EQ(s, 1);
+}
+
+TEST(Bvh, NearestAndOverlapAgreeWithBruteForce) {
+  const Boxes b = random_boxes(50000, 11);
+  const Bvh<3> t = build_with(2, b);
+  std::mt19937 rng(3);
+  std::uniform_real_distribution<double> pos(-5.0, 105.0);
+  for (int q = 0; q < 300; ++q) {
+    const P<3> p{pos(rng), pos(rng), pos(rng)};
+    auto d2 = [&](std::int32_t i) { return geom::point_aabb_dist2<3>(p, b.lo[static_cast<std::size_t>(i)], b.hi[static_cast<std::size_t>(i)]); };
+    double best = std::numeric_limits<double>::infinity();
+    for (std::int32_t i = 0; i < 50000; ++i) best = std::min(best, d2(i));
+    EXPECT_EQ(t.nearest(p, d2).first, best);
+    const P<3> lo{p[0] - 3, p[1] - 3, p[2] - 3}, hi{p[0] + 3, p[1] + 3, p[2] + 3};
+    auto hits = [&](std::size_t i) {
+      bool hit = true;
+      for (int a = 0; a < 3; ++a) hit &= !(b.hi[i][a] < lo[a] || b.lo[i][a] > hi[a]);
+      return hit;
+    };
+    // Candidates: every overlapping box once, plus some others of their leaves.
+    std::vector<int> found(50000, 0);
+    t.overlapping(lo, hi, [&](std::int32_t i) { ++found[static_cast<std::size_t>(i)]; });
+    for (std::size_t i = 0; i < 50000; ++i) {
+      ASSERT_LE(found[i], 1);
+      if (hits(i)) {
+        ASSERT_EQ(found[i], 1) << i;
+      }
+    }
+  }
+}
+
+// A lattice terrain of unit squares, two triangles each, over n x n cells:
+// every interior diagonal and every flat interior edge has a coplanar
+// neighbour forming a convex quad (partners), except across the folds.
+TEST(FacetTargets, ParallelPartnersEqualTheOneThreadOnesAndPairCoplanarConvexNeighbours) {
+  const int n = 60;
+  std::vector<Vec<3>> pts;
+  std::vector<std::array<std::int64_t, 3>> ipts;
+  auto height = [](int x, int y) { return (x / 7 + y / 5) % 3; };  // flat patches with folds between
+  for (int y = 0; y <= n; ++y)
+    for (int x = 0; x <= n; ++x) {
+      pts.push_back({double(x), double(y), double(height(x, y))});
+      ipts.push_back({x, y, height(x, y)});
+    }
+  auto id = [&](int x, int y) { return static_cast<std::int32_t>(x + (n + 1) * y); };
+  std::vector<detail::MeshFacet<3>> facets;
+  std::vector<std::int32_t> ids;
+  for (int y = 0; y < n; ++y)
+    for (int x = 0; x < n; ++x) {
+      facets.push_back({1, 0, {id(x, y), id(x + 1, y), id(x + 1, y + 1)}});
+      facets.push_back({1, 0, {id(x, y), id(x + 1, y + 1), id(x, y + 1)}});
+    }
+  for (std::size_t k = 0; k < facets.size(); ++k) ids.push_back(static_cast<std::int32_t>(k));
+  detail::engine::FacetTargets<3> one, two;
+  tbb::task_arena(1).execute([&] { one.build(facets, ids, pts, ipts, 0.0); });
+  tbb::task_arena(2).execute([&] { two.build(facets, ids, pts, ipts, 0.0); });
+  EXPECT_EQ(one.partners, two.partners);
+  // The two triangles of a flat cell are partners of each other.
+  std::size_t flat = 0, paired = 0;
+  for (int y = 0; y < n; ++y)
+    for (int x = 0; x < n; ++x) {
+      const bool is_flat = height(x, y) == height(x + 1, y) && height(x, y) == height(x, y + 1) && height(x, y) == height(x + 1, y + 1);
+      const std::size_t a = static_cast<std::size_t>(2 * (x + n * y)), b = a + 1;
+      const auto& pa = one.partners[a];
+      const bool has = std::find(pa.begin(), pa.end(), static_cast<std::int32_t>(b)) != pa.end();
+      flat += is_flat, paired += has;
+      if (is_flat) {
+        EXPECT_TRUE(has) << x << " " << y;
+      }
+    }
+  EXPECT_GT(flat, 1000u);
+  // Across folds the diagonal's triangles are not coplanar: fewer pairs than cells.
+  EXPECT_LT(paired, static_cast<std::size_t>(n * n));
+}
+
+}  // namespace
+}  // namespace hord
