@@ -620,7 +620,7 @@ void analyse_leaves(const LinearTree<3>& t, const RootedGrid<3>& g, const std::v
   reasons.edges += r_edge, reasons.faces += r_face, reasons.cycle += r_cyc;
 }
 
-Analysis analyse(const LinearTree<3>& t, const RootedGrid<3>& g, const octree::LabelPyramid<3>& pyramid) {
+Analysis analyse(const LinearTree<3>& t, const RootedGrid<3>& g, const octree::LabelPyramid<3>& pyramid, bool check_leaves) {
   Analysis an;
   auto clock = [] { return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count(); };
   const double t0 = clock();
@@ -667,7 +667,7 @@ Analysis analyse(const LinearTree<3>& t, const RootedGrid<3>& g, const octree::L
     an.face_info[k] = analyse_face(an.faces[k], t, g, an.leaf_labels, global_side, an.split, r_face);
   });
   const double t2 = clock();
-  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 16), [&](const auto& r) {
+  if (check_leaves) tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 16), [&](const auto& r) {
     for (std::size_t i = r.begin(); i != r.end(); ++i) {
       if (t.levels[i] == 0 || an.leaf_labels[i].n >= 3) continue;
       const auto sectors = leaf_sectors(t, an, i);

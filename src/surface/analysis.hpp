@@ -93,7 +93,12 @@ struct Analysis {
 std::uint64_t element_key(int axis, const Point<3>& anchor, std::int32_t size);
 
 // Analyses the whole tree (parallel). `pyramid` answers the labels of a leaf.
-Analysis analyse(const LinearTree<3>& tree, const RootedGrid<3>& grid, const octree::LabelPyramid<3>& pyramid);
+// With `leaf_conditions` false only the minimal edges and faces are analysed
+// (what the surface needs): the refinement loop has checked every leaf's own
+// conditions incrementally on this very tree (analyse_leaves), from the same
+// face analysis; a test holds the two to agreeing.
+Analysis analyse(const LinearTree<3>& tree, const RootedGrid<3>& grid, const octree::LabelPyramid<3>& pyramid,
+                 bool leaf_conditions = true);
 
 // Incremental analysis: the conditions of the listed leaves only, computed from
 // probes around each leaf (no global skeleton). Leaves to split are marked in

@@ -280,9 +280,12 @@ Refined refine(const IsoGrid<3>& grid, const RefineOptions& opt) {
       split_and_balance(split);
       continue;
     }
-    // Everything local holds: the full analysis builds the surface (and must agree).
+    // Every leaf's own conditions hold (this round checked every leaf whose
+    // neighbourhood changed since it last passed): the full analysis of the
+    // minimal edges and faces builds the surface, and must agree. HORD_DEBUG
+    // also repeats the leaf conditions on the whole tree.
     t = now();
-    rf.analysis = analyse(rf.tree, rf.rooted, pyramid);
+    rf.analysis = analyse(rf.tree, rf.rooted, pyramid, std::getenv("HORD_DEBUG") != nullptr);
     t_analysis += now() - t;
     debug_memory("full analysis");
     if (rf.analysis.splits()) {

@@ -1,0 +1,76 @@
+// The refinement loop checks each leaf's own conditions incrementally (only
+// leaves whose neighbourhood changed) and then builds the surface from a full
+// analysis of the minimal edges and faces without repeating them. Here the
+// converged tree gets the full analysis with every leaf's conditions: it must
+// find nothing to split, on phantoms and on random images, at several bounds.
+#include <gtest/gtest.h>
+
+#include <random>
+
+#include "hord/iso_grid.hpp"
+#include "hord/phantom.hpp"
+#include "hord/surface.hpp"
+#include "surface/refine.hpp"
+
+using namespace hord;
+
+namespace {
+
+// Refines `im` at bound h, then analyses the final tree with and without the
+// leaf conditions.
+void expect_incremental_complete(const Image3& im, double h, const std::string& what) {
+  const IsoGrid<3> iso = make_iso_grid(im);
+  SurfaceOptions so;
+  so.h_im = so.h_mi = h;
+  const surface::RefineOptions ro = surface::refine_options(so, iso);
+  const surface::Refined rf = surface::refine(iso, ro);
+  const octree::LabelPyramid<3> pyramid(rf.rooted, rf.tree.root_level);
+  const surface::Analysis full = surface::analyse(rf.tree, rf.rooted, pyramid, true);
+  EXPECT_EQ(full.splits(), 0u) << what << " h=" << h << ": manifold " << full.reasons.manifold << ", local topology "
+                               << full.reasons.interface_disk << ", cycle " << full.reasons.cycle;
+  // The surface's analysis is the full one minus the leaf conditions.
+  const surface::Analysis edges_faces = surface::analyse(rf.tree, rf.rooted, pyramid, false);
+  ASSERT_EQ(edges_faces.faces.size(), full.faces.size());
+  ASSERT_EQ(edges_faces.edges.size(), full.edges.size());
+  for (std::size_t k = 0; k < full.faces.size(); ++k) ASSERT_EQ(edges_faces.face_info[k].piece, full.face_info[k].piece) << what;
+}
+
+Image3 random_bumps(unsigned seed, int n, int materials) {
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<double> u(0, n);
+  std::vector<std::array<double, 4>> bumps(7);
+  for (auto& b : bumps) b = {u(rng), u(rng), u(rng), 1.5 + u(rng) / 4};
+  Image3 im;
+  im.dims = {n, n, n};
+  im.labels.resize(static_cast<std::size_t>(n) * n * n);
+  for (int z = 0; z < n; ++z)
+    for (int y = 0; y < n; ++y)
+      for (int x = 0; x < n; ++x) {
+        Label best = 0;
+        double bv = 1.0;
+        for (std::size_t k = 0; k < bumps.size(); ++k) {
+          const auto& b = bumps[k];
+          const double d = std::hypot(x - b[0], y - b[1], z - b[2]) / b[3];
+          if (d < bv) bv = d, best = static_cast<Label>(1 + k % static_cast<std::size_t>(materials));
+        }
+        im.labels[static_cast<std::size_t>(x + n * (y + n * z))] = best;
+      }
+  return im;
+}
+
+}  // namespace
+
+TEST(RefineAnalysis, IncrementalLeafConditionsLeaveNothingForTheFullAnalysis) {
+  for (const auto& p : phantom_catalogue()) {
+    if (p.dim != 3) continue;
+    auto im = make_phantom(p.name, 28);
+    ASSERT_TRUE(im.ok());
+    for (double h : {0.0, 1.0, 3.0}) expect_incremental_complete(std::get<Image3>(im.value()), h, p.name);
+  }
+}
+
+TEST(RefineAnalysis, IncrementalLeafConditionsLeaveNothingForTheFullAnalysisOnRandomImages) {
+  for (unsigned trial = 0; trial < 12; ++trial)
+    for (double h : {1.0, 2.0})
+      expect_incremental_complete(random_bumps(100 + trial, 24, 2 + static_cast<int>(trial % 3)), h, "random " + std::to_string(trial));
+}
