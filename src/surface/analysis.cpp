@@ -628,8 +628,11 @@ Analysis analyse(const LinearTree<3>& t, const RootedGrid<3>& g, const octree::L
   an.leaf_labels.resize(n);
   an.split.assign(n, 0);
   tbb::parallel_for(std::size_t(0), n, [&](std::size_t i) { an.leaf_labels[i] = pyramid.query(t.anchor(i), t.levels[i]); });
+  const double ta = clock();
   an.faces = minimal_faces(t);
+  const double tb = clock();
   an.edges = minimal_edges(t);
+  const double tc = clock();
   an.leaf_face_offsets.assign(n + 1, 0);
   for (const auto& f : an.faces)
     for (std::int64_t l : {f.below, f.above})
@@ -642,6 +645,7 @@ Analysis analyse(const LinearTree<3>& t, const RootedGrid<3>& g, const octree::L
       for (std::int64_t l : {an.faces[k].below, an.faces[k].above})
         if (l >= 0) an.leaf_faces[static_cast<std::size_t>(fill[static_cast<std::size_t>(l)]++)] = static_cast<std::int32_t>(k);
   }
+  const double td = clock();
   an.edge_index.reserve(an.edges.size());
   for (std::size_t k = 0; k < an.edges.size(); ++k) {
     bool added = false;
@@ -649,6 +653,7 @@ Analysis analyse(const LinearTree<3>& t, const RootedGrid<3>& g, const octree::L
   }
 
   const double t1 = clock();
+  if (std::getenv("HORD_DEBUG")) std::fprintf(stderr, "  skeleton: labels %.2f faces %.2f edges %.2f leaf faces %.2f edge index %.2f\n", ta - t0, tb - ta, tc - tb, td - tc, t1 - td);
   std::atomic<std::int64_t> r_mat{0}, r_man{0}, r_int{0}, r_edge{0}, r_face{0}, r_cyc{0};
   for (std::size_t i = 0; i < n; ++i)
     if (an.leaf_labels[i].n >= 3) an.split[i] = 1, ++r_mat;

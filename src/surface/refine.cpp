@@ -239,8 +239,11 @@ Refined refine(const IsoGrid<3>& grid, const RefineOptions& opt) {
     rf.stats.size_splits += sized;
     rf.stats.balance_splits += balance;
   }
+  rf.stats.seconds.emplace_back("presplit", now() - t0);
+  t0 = now();
   double t_analysis = 0, t_surface = 0, t_fidelity = 0, t_verify = 0;
   const TopologyInvariants image_topo = image_topology(grid, opt.background);
+  rf.stats.seconds.emplace_back("image topology", now() - t0);
   // Rounds: analyse the active leaves (all at first; then those whose
   // neighbourhood changed), split, balance; when nothing splits, build the
   // surface from a full analysis and check fidelity, which may split again.
@@ -325,7 +328,6 @@ Refined refine(const IsoGrid<3>& grid, const RefineOptions& opt) {
     split_and_balance(split);
   }
   if (rf.stats.rounds > opt.max_rounds) throw Failure("octree refinement did not converge");
-  rf.stats.seconds.emplace_back("materials", 0.0);
   rf.stats.seconds.emplace_back("analysis", t_analysis);
   rf.stats.seconds.emplace_back("surface", t_surface);
   rf.stats.seconds.emplace_back("fidelity", t_fidelity);
