@@ -2,12 +2,13 @@
 
 #include <tbb/combinable.h>
 #include <tbb/parallel_for.h>
+#include <tbb/parallel_sort.h>
 
 #include <algorithm>
-#include <map>
-#include <unordered_map>
+#include <tuple>
 
 #include "geometry/predicates.hpp"
+#include "util/flat_key_index.hpp"
 
 namespace hord::surface {
 
@@ -84,22 +85,36 @@ LatticeSurface build_surface(const LinearTree<3>& t, const Analysis& an) {
   });
   std::vector<Tri> tris;
   local.combine_each([&](std::vector<Tri>& v) { tris.insert(tris.end(), v.begin(), v.end()); });
-  // Deterministic order, whatever the scheduling.
-  std::sort(tris.begin(), tris.end(), [](const Tri& a, const Tri& b) {
-    auto ka = a.v, kb = b.v;
-    std::sort(ka.begin(), ka.end());
-    std::sort(kb.begin(), kb.end());
-    return ka < kb;
+  // Deterministic order, whatever the scheduling: by the sorted vertices, then
+  // by everything else (so only identical triangles tie).
+  struct Keyed {
+    std::array<Lattice<3>, 3> key;
+    std::uint32_t tri;
+  };
+  std::vector<Keyed> order(tris.size());
+  tbb::parallel_for(std::size_t(0), tris.size(), [&](std::size_t k) {
+    order[k].key = tris[k].v;
+    std::sort(order[k].key.begin(), order[k].key.end());
+    order[k].tri = static_cast<std::uint32_t>(k);
+  });
+  tbb::parallel_sort(order.begin(), order.end(), [&](const Keyed& a, const Keyed& b) {
+    if (a.key != b.key) return a.key < b.key;
+    const Tri &x = tris[a.tri], &y = tris[b.tri];
+    return std::tie(x.v, x.sides, x.owners) < std::tie(y.v, y.sides, y.owners);
   });
   LatticeSurface out;
-  std::unordered_map<std::uint64_t, std::int32_t> index;
-  index.reserve(tris.size());
-  for (const auto& tr : tris) {
+  util::FlatKeyIndex index;
+  index.reserve(tris.size() / 2 + 16);
+  out.tris.reserve(tris.size());
+  out.sides.reserve(tris.size());
+  out.owners.reserve(tris.size());
+  for (const auto& o : order) {
+    const Tri& tr = tris[o.tri];
     std::array<std::int32_t, 3> ids{};
     for (int j = 0; j < 3; ++j) {
-      auto [it, fresh] = index.emplace(pack(tr.v[static_cast<std::size_t>(j)]), static_cast<std::int32_t>(out.points.size()));
+      bool fresh = false;
+      ids[static_cast<std::size_t>(j)] = index.find_or_add(pack(tr.v[static_cast<std::size_t>(j)]), static_cast<std::int32_t>(out.points.size()), fresh);
       if (fresh) out.points.push_back(tr.v[static_cast<std::size_t>(j)]);
-      ids[static_cast<std::size_t>(j)] = it->second;
     }
     out.tris.push_back(ids);
     out.sides.push_back(tr.sides);
