@@ -73,19 +73,31 @@ std::vector<ImageFace<D>> image_faces(const IsoGrid<D>& g, const std::vector<Lab
 template <int D>
 std::vector<MeshFacet<D>> mesh_boundary_facets(const Mesh<D>& mesh, const std::vector<std::int32_t>& nb,
                                                const std::vector<char>& use, std::int32_t background) {
-  std::vector<MeshFacet<D>> out;
-  for (std::size_t c = 0; c < mesh.cells.size(); ++c) {
-    if (!use[c]) continue;
-    const std::int32_t l = mesh.labels[c];
-    for (int f = 0; f <= D; ++f) {
-      const std::int32_t n = nb[c * (D + 1) + f];
-      const std::int32_t ln = n >= 0 && use[static_cast<std::size_t>(n)] ? mesh.labels[static_cast<std::size_t>(n)] : background;
-      if (ln == l) continue;
-      MeshFacet<D> m{l, ln, {}};
-      for (int k = 0; k < D; ++k) m.v[k] = mesh.cells[c][kOutwardFacets<D>[f][k]];
-      out.push_back(m);
+  // In fixed chunks of cells, concatenated in chunk order: the cell order,
+  // whatever the scheduling.
+  constexpr std::size_t kChunk = std::size_t(1) << 14;
+  const std::size_t chunks = (mesh.cells.size() + kChunk - 1) / kChunk;
+  std::vector<std::vector<MeshFacet<D>>> part(chunks);
+  tbb::parallel_for(std::size_t(0), chunks, [&](std::size_t k) {
+    auto& out = part[k];
+    for (std::size_t c = k * kChunk; c < std::min(mesh.cells.size(), (k + 1) * kChunk); ++c) {
+      if (!use[c]) continue;
+      const std::int32_t l = mesh.labels[c];
+      for (int f = 0; f <= D; ++f) {
+        const std::int32_t n = nb[c * (D + 1) + f];
+        const std::int32_t ln = n >= 0 && use[static_cast<std::size_t>(n)] ? mesh.labels[static_cast<std::size_t>(n)] : background;
+        if (ln == l) continue;
+        MeshFacet<D> m{l, ln, {}};
+        for (int j = 0; j < D; ++j) m.v[j] = mesh.cells[c][kOutwardFacets<D>[f][j]];
+        out.push_back(m);
+      }
     }
-  }
+  });
+  std::size_t total = 0;
+  for (const auto& p : part) total += p.size();
+  std::vector<MeshFacet<D>> out;
+  out.reserve(total);
+  for (const auto& p : part) out.insert(out.end(), p.begin(), p.end());
   return out;
 }
 

@@ -9,6 +9,7 @@
 #include "complex_invariants.hpp"
 #include "hord/mesh_adjacency.hpp"
 #include "hord/topology.hpp"
+#include "util/flat_key_index.hpp"
 
 namespace hord {
 
@@ -137,18 +138,32 @@ TopologyInvariants mesh_topology(const Mesh<D>& mesh, std::int32_t background, c
   std::vector<std::int32_t> own_nb;
   if (!neighbors) own_nb = facet_neighbors<D>(npts, mesh.cells, &vc);
   const std::vector<std::int32_t>& nb = neighbors ? *neighbors : own_nb;
-  std::map<std::pair<std::int32_t, std::int32_t>, std::int32_t> pair_group;
+  // Groups: one boundary per material (by label, flat), then one per label
+  // pair in order of first appearance (flat index on the packed pair).
   std::map<std::int32_t, std::int32_t> bnd_group;
   std::int32_t ng = 0;
   for (const auto& m : out.materials) bnd_group[m.label] = ng++;
-  std::vector<GroupedCell<D>> cells;
+  std::vector<std::int32_t> bnd_of;  // label - lowest label -> group
+  const std::int32_t lowest = out.materials.empty() ? 0 : out.materials.front().label;
+  if (!out.materials.empty()) {
+    bnd_of.assign(static_cast<std::size_t>(out.materials.back().label - lowest + 1), -1);
+    for (const auto& [l, g] : bnd_group) bnd_of[static_cast<std::size_t>(l - lowest)] = g;
+  }
+  util::FlatKeyIndex pair_index;
+  std::vector<std::pair<std::int32_t, std::int32_t>> group_pair;  // per pair group (from ng0)
+  const std::int32_t ng0 = ng;
   auto group_of_pair = [&](std::int32_t a, std::int32_t b) {
-    auto [it, fresh] = pair_group.emplace(std::make_pair(std::min(a, b), std::max(a, b)), ng);
-    if (fresh) ++ng;
-    return it->second;
+    const auto lo = static_cast<std::uint32_t>(std::min(a, b)), hi = static_cast<std::uint32_t>(std::max(a, b));
+    bool fresh = false;
+    const std::int32_t g = pair_index.find_or_add(std::uint64_t(lo) << 32 | hi, ng, fresh);
+    if (fresh) ++ng, group_pair.emplace_back(std::min(a, b), std::max(a, b));
+    return g;
   };
-  for (const auto& f : detail::mesh_boundary_facets(mesh, nb, use, background)) {
-    GroupedCell<D> gc{bnd_group[f.inside], {}};
+  const auto facets = detail::mesh_boundary_facets(mesh, nb, use, background);
+  std::vector<GroupedCell<D>> cells;
+  cells.reserve(facets.size() * 2);
+  for (const auto& f : facets) {
+    GroupedCell<D> gc{bnd_of[static_cast<std::size_t>(f.inside - lowest)], {}};
     for (int k = 0; k < D; ++k) gc.v[k] = f.v[k];
     cells.push_back(gc);
     // Each interface facet once: from its lower-label side, or from the material against background.
@@ -157,6 +172,8 @@ TopologyInvariants mesh_topology(const Mesh<D>& mesh, std::int32_t background, c
       cells.push_back(gc);
     }
   }
+  std::map<std::pair<std::int32_t, std::int32_t>, std::int32_t> pair_group;  // sorted, for the output
+  for (std::size_t k = 0; k < group_pair.size(); ++k) pair_group[group_pair[k]] = ng0 + static_cast<std::int32_t>(k);
   std::vector<std::int64_t> group_facets(static_cast<std::size_t>(ng), 0);
   for (const auto& c : cells) ++group_facets[static_cast<std::size_t>(c.group)];
   auto inv = detail::complex_invariants<D>(std::move(cells), ng);

@@ -11,13 +11,36 @@ template <int D>
 VertexCells vertex_cells(std::size_t num_points, const std::vector<std::array<std::int32_t, D + 1>>& cells) {
   VertexCells vc;
   vc.offsets.assign(num_points + 1, 0);
-  for (const auto& c : cells)
-    for (auto v : c) ++vc.offsets[static_cast<std::size_t>(v) + 1];
+  if (cells.size() < (std::size_t(1) << 15)) {
+    for (const auto& c : cells)
+      for (auto v : c) ++vc.offsets[static_cast<std::size_t>(v) + 1];
+    for (std::size_t i = 0; i < num_points; ++i) vc.offsets[i + 1] += vc.offsets[i];
+    vc.cells.resize(static_cast<std::size_t>(vc.offsets[num_points]));
+    std::vector<std::int64_t> fill(vc.offsets.begin(), vc.offsets.end() - 1);
+    for (std::size_t c = 0; c < cells.size(); ++c)
+      for (auto v : cells[c]) vc.cells[static_cast<std::size_t>(fill[static_cast<std::size_t>(v)]++)] = static_cast<std::int32_t>(c);
+    return vc;
+  }
+  // Large meshes: counted and filled in parallel with atomic slots, then each
+  // vertex's list sorted, which gives the sequential order (ascending cells).
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, cells.size(), 4096), [&](const auto& r) {
+    for (std::size_t c = r.begin(); c != r.end(); ++c)
+      for (auto v : cells[c]) __atomic_fetch_add(&vc.offsets[static_cast<std::size_t>(v) + 1], 1, __ATOMIC_RELAXED);
+  });
   for (std::size_t i = 0; i < num_points; ++i) vc.offsets[i + 1] += vc.offsets[i];
   vc.cells.resize(static_cast<std::size_t>(vc.offsets[num_points]));
   std::vector<std::int64_t> fill(vc.offsets.begin(), vc.offsets.end() - 1);
-  for (std::size_t c = 0; c < cells.size(); ++c)
-    for (auto v : cells[c]) vc.cells[static_cast<std::size_t>(fill[static_cast<std::size_t>(v)]++)] = static_cast<std::int32_t>(c);
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, cells.size(), 4096), [&](const auto& r) {
+    for (std::size_t c = r.begin(); c != r.end(); ++c)
+      for (auto v : cells[c]) {
+        const std::int64_t at = __atomic_fetch_add(&fill[static_cast<std::size_t>(v)], 1, __ATOMIC_RELAXED);
+        vc.cells[static_cast<std::size_t>(at)] = static_cast<std::int32_t>(c);
+      }
+  });
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, num_points, 4096), [&](const auto& r) {
+    for (std::size_t v = r.begin(); v != r.end(); ++v)
+      std::sort(vc.cells.begin() + vc.offsets[v], vc.cells.begin() + vc.offsets[v + 1]);
+  });
   return vc;
 }
 

@@ -161,11 +161,12 @@ std::size_t topology_splits(const Refined& rf, const TopologyInvariants& image_t
   m.cells = std::move(lt.tets);
   m.labels.assign(lt.labels.begin(), lt.labels.end());
   const VertexCells vc = vertex_cells<3>(m.points.size(), m.cells);
+  const double t1b = now();
   const auto nb = facet_neighbors<3>(m.points.size(), m.cells, &vc);
   const double t2 = now();
   const TopologyInvariants mt = mesh_topology(m, rf.rooted.background, &vc, &nb);
   if (std::getenv("HORD_DEBUG"))
-    fmt::print(stderr, "  topology verification: fill {:.2f}s, adjacency {:.2f}s, invariants {:.2f}s\n", t1 - t0, t2 - t1, now() - t2);
+    fmt::print(stderr, "  topology verification: fill {:.2f}s, adjacency {:.2f}s (incidence {:.2f}s), invariants {:.2f}s\n", t1 - t0, t2 - t1, t1b - t1, now() - t2);
   if (compare_topology(image_topo, mt).empty()) {
     // This is the final fill (without the background): the pipeline keeps it.
     lt.tets = std::move(m.cells);

@@ -66,11 +66,13 @@ std::vector<MinEdge> minimal_edges(const LinearTree<3>& t) {
             me.length = s;
             bool smaller = false, owner = true;
             const int qb[4] = {-1, 0, 0, -1}, qc[4] = {-1, -1, 0, 0};
+            // The quadrant inside leaf i itself needs no search.
+            const int own_b = ob ? -1 : 0, own_c = oc ? -1 : 0;
             for (int q = 0; q < 4; ++q) {
               Point<3> p = e;
               p[b] += qb[q];
               p[c] += qc[q];
-              const std::int64_t n = t.find_near_or_none(p, i);
+              const std::int64_t n = qb[q] == own_b && qc[q] == own_c ? static_cast<std::int64_t>(i) : t.find_near_or_none(p, i);
               me.around[q] = n;
               if (n < 0) continue;
               const std::int32_t ns = t.leaf_size(static_cast<std::size_t>(n));
