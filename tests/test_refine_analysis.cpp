@@ -74,3 +74,34 @@ TEST(RefineAnalysis, IncrementalLeafConditionsLeaveNothingForTheFullAnalysisOnRa
     for (double h : {1.0, 2.0})
       expect_incremental_complete(random_bumps(100 + trial, 24, 2 + static_cast<int>(trial % 3)), h, "random " + std::to_string(trial));
 }
+
+// Fidelity rounds after the first check only what changed (FidelityMemo): the
+// refinement must reach the same tree as when every round checks everything.
+TEST(RefineFidelity, IncrementalRoundsReachTheTreeOfFullRounds) {
+  std::vector<std::pair<Image3, std::string>> images;
+  for (const auto& p : phantom_catalogue()) {
+    if (p.dim != 3) continue;
+    auto im = make_phantom(p.name, 28);
+    ASSERT_TRUE(im.ok());
+    images.emplace_back(std::get<Image3>(im.value()), p.name);
+  }
+  for (unsigned trial = 0; trial < 8; ++trial)
+    images.emplace_back(random_bumps(300 + trial, 24, 2 + static_cast<int>(trial % 3)), "random " + std::to_string(trial));
+  int with_later_rounds = 0;
+  for (const auto& [im, name] : images)
+    for (double h : {0.5, 1.0, 2.0}) {
+      const IsoGrid<3> iso = make_iso_grid(im);
+      SurfaceOptions so;
+      so.h_im = so.h_mi = h;
+      surface::RefineOptions ro = surface::refine_options(so, iso);
+      const surface::Refined inc = surface::refine(iso, ro);
+      ro.incremental_fidelity = false;
+      const surface::Refined full = surface::refine(iso, ro);
+      EXPECT_EQ(inc.tree.keys, full.tree.keys) << name << " h=" << h;
+      EXPECT_EQ(inc.tree.levels, full.tree.levels) << name << " h=" << h;
+      EXPECT_EQ(inc.stats.fidelity_splits, full.stats.fidelity_splits) << name << " h=" << h;
+      with_later_rounds += inc.stats.fidelity_splits > 0;
+    }
+  // Most cases need a fidelity split, so a second fidelity round runs on a memo.
+  EXPECT_GT(with_later_rounds, 10);
+}

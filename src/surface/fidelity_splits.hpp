@@ -4,7 +4,13 @@
 // check`; the leaves responsible for a violation are marked for splitting.
 // Shared by the octree (3D) and quadtree (2D) loops.
 #pragma once
+#include <tbb/parallel_for.h>
+#include <tbb/parallel_sort.h>
+
 #include <cmath>
+#include <algorithm>
+#include <compare>
+#include <limits>
 #include <map>
 #include <vector>
 
@@ -12,10 +18,38 @@
 #include "check/distance_engine.hpp"
 #include "check/fidelity_reference.hpp"
 #include "check/validity.hpp"
+#include "geometry/bvh.hpp"
 #include "octree/linear_tree.hpp"
 #include "octree/rooted_grid.hpp"
 
 namespace hord::surface {
+
+// What one round's check proved, for the next round on a refined surface
+// (the reference and the bounds do not change between rounds):
+// - a facet of material L certified within h_mi of L's reference is certified
+//   again wherever it reappears (the same triangle against the same faces);
+// - a reference piece of L certified within h_im of L's surface stays so if
+//   no facet of L removed since lies within h_im of it: the facets within
+//   h_im of each of its points are all still there, so no distance grew.
+// Everything else is checked again. The result is the full check's, except
+// that a piece certified before is not re-certified by the (tolerance-limited)
+// branch and bound on the new surface.
+template <int D>
+struct FidelityMemo {
+  struct Key {  // L's facet: its sorted lattice vertices, packed
+    std::array<std::uint64_t, D> v;
+    auto operator<=>(const Key&) const = default;
+  };
+  struct Material {
+    std::vector<Key> facets;       // sorted
+    std::vector<char> facet_ok;    // per sorted facet: certified for h(M,I)
+    std::vector<char> piece_ok;    // per reference piece (fixed order): certified for h(I,M)
+    bool all_ok = false;
+  };
+  std::map<Label, Material> materials;
+  // Work done in the last call, for the profile: facets and pieces checked.
+  std::int64_t facets_checked = 0, pieces_checked = 0;
+};
 
 template <int D>
 struct FidelityInput {
@@ -28,7 +62,23 @@ struct FidelityInput {
   const std::vector<std::array<std::int64_t, 2>>* owners = nullptr;  // leaves to split per facet, -1 none
   double h_im = 1, h_mi = 1, tolerance = 1e-3;
   Label background = 0;
+  FidelityMemo<D>* memo = nullptr;  // null: check everything
 };
+
+namespace detail_fidelity {
+template <int D>
+std::uint64_t pack_lattice(const octree::Lattice<D>& p) {
+  std::uint64_t k = 0;
+  for (int a = D - 1; a >= 0; --a) k = k << 21 | static_cast<std::uint64_t>(p[a]);
+  return k;
+}
+template <int D>
+octree::Lattice<D> unpack_lattice(std::uint64_t k) {
+  octree::Lattice<D> p{};
+  for (int a = 0; a < D; ++a) p[a] = static_cast<std::int32_t>(k & ((std::uint64_t(1) << 21) - 1)), k >>= 21;
+  return p;
+}
+}  // namespace detail_fidelity
 
 // The number of violations found, and how many of them could mark a leaf to
 // split (a violation whose leaves are all one voxel cannot be refined away).
@@ -104,17 +154,70 @@ FidelityVerdict fidelity_splits(const FidelityInput<D>& in, std::vector<char>& s
     if (leaf >= 0 && in.tree->levels[static_cast<std::size_t>(leaf)] > 0) split[static_cast<std::size_t>(leaf)] = 1, marked = true;
   };
   const double h_mi = detail::certify_limit(in.h_mi), h_im = detail::certify_limit(in.h_im);
+  if (in.memo) in.memo->facets_checked = in.memo->pieces_checked = 0;
   for (const auto& [label, ids] : per) {
+    const std::size_t nf = ids.second.size();
+    // This round's facets of L by key, and what the last round proved of them.
+    using Memo = FidelityMemo<D>;
+    typename Memo::Material* old = nullptr;
+    std::vector<typename Memo::Key> keys;
+    std::vector<std::uint32_t> by_key;  // facet indices (into ids.second) in key order
+    std::vector<char> facet_known(nf, 0);  // certified last round
+    std::vector<std::pair<P<D>, P<D>>> removed;  // boxes of L's facets gone since
+    if (in.memo) {
+      keys.resize(nf);
+      by_key.resize(nf);
+      for (std::size_t k = 0; k < nf; ++k) {
+        const auto& f = facets[static_cast<std::size_t>(ids.second[k])];
+        for (int j = 0; j < D; ++j) keys[k].v[j] = detail_fidelity::pack_lattice<D>(pts[static_cast<std::size_t>(f.v[j])]);
+        std::sort(keys[k].v.begin(), keys[k].v.end());
+        by_key[k] = static_cast<std::uint32_t>(k);
+      }
+      // Keys are unique up to identical facets, whose order does not matter.
+      tbb::parallel_sort(by_key.begin(), by_key.end(), [&](std::uint32_t x, std::uint32_t y) { return keys[x] < keys[y] || (keys[x] == keys[y] && x < y); });
+      auto it = in.memo->materials.find(label);
+      if (it != in.memo->materials.end()) old = &it->second;
+      if (old) {
+        std::size_t i = 0, j = 0;  // merge: current (by_key) against old (sorted)
+        while (i < nf || j < old->facets.size()) {
+          if (j == old->facets.size() || (i < nf && keys[by_key[i]] < old->facets[j])) {
+            ++i;
+          } else if (i == nf || old->facets[j] < keys[by_key[i]]) {
+            P<D> lo, hi;
+            for (int a = 0; a < D; ++a) lo[a] = std::numeric_limits<double>::infinity(), hi[a] = -lo[a];
+            for (auto v : old->facets[j].v) {
+              const Vec<D> q = in.rooted->to_u(detail_fidelity::unpack_lattice<D>(v));
+              for (int a = 0; a < D; ++a) lo[a] = std::min(lo[a], q[a]), hi[a] = std::max(hi[a], q[a]);
+            }
+            removed.emplace_back(lo, hi);
+            ++j;
+          } else {
+            facet_known[by_key[i]] = old->facet_ok[j];
+            ++i, ++j;
+          }
+        }
+        // Unchanged surface, all certified last time: nothing to check.
+        if (removed.empty() && old->all_ok && old->facets.size() == nf) continue;
+      }
+    }
     FaceTargets<D> image;
     image.build(faces, ids.first, in.ref->grid.dims, in.ref->scale, &in.ref->grid, label, in.background);
-    FacetTargets<D> mesh;
-    mesh.build(facets, ids.second, u, iu, 0.0);
     // h(M_L, I_L): every surface facet of L within h_mi of L's voxel faces.
-    std::vector<SimplexPiece<D>> mp(ids.second.size());
-    for (std::size_t k = 0; k < mp.size(); ++k) mp[k].c = mesh.tri[k];
+    std::vector<SimplexPiece<D>> mp;
+    std::vector<std::uint32_t> mp_facet;
+    for (std::size_t k = 0; k < nf; ++k) {
+      if (facet_known[k]) continue;
+      SimplexPiece<D> sp;
+      const auto& f = facets[static_cast<std::size_t>(ids.second[k])];
+      for (int j = 0; j < D; ++j) sp.c[static_cast<std::size_t>(j)] = u[static_cast<std::size_t>(f.v[j])];
+      mp.push_back(sp), mp_facet.push_back(static_cast<std::uint32_t>(k));
+    }
     const auto bad_m = violations<D>(mp, image, h_mi, in.tolerance);
-    for (std::size_t k = 0; k < mp.size(); ++k) {
-      if (!bad_m[k]) continue;
+    std::vector<char> facet_bad(nf, 0);
+    for (std::size_t q = 0; q < mp.size(); ++q) {
+      if (!bad_m[q]) continue;
+      const std::size_t k = mp_facet[q];
+      facet_bad[k] = 1;
       ++verdict.violations;
       marked = false;
       for (auto leaf : (*in.owners)[static_cast<std::size_t>(facet_of[static_cast<std::size_t>(ids.second[k])])]) mark(leaf);
@@ -128,7 +231,85 @@ FidelityVerdict fidelity_splits(const FidelityInput<D>& in, std::vector<char>& s
         ip.push_back(BoxPiece<D>::from(r));
         piece_face.push_back(static_cast<std::int32_t>(k));
       });
-    const auto bad_i = violations<D>(ip, mesh, h_im, in.tolerance);
+    // Pieces to check: all, or (with a memo) those not certified last time
+    // and those within h_im of a removed facet.
+    std::vector<char> piece_known(ip.size(), 0);
+    if (old && old->piece_ok.size() == ip.size()) {
+      geom::Bvh<D> gone;
+      {
+        std::vector<P<D>> lo(removed.size()), hi(removed.size());
+        for (std::size_t k = 0; k < removed.size(); ++k) lo[k] = removed[k].first, hi[k] = removed[k].second;
+        gone.build(lo, hi);
+      }
+      const double reach = h_im + in.tolerance;
+      tbb::parallel_for(std::size_t(0), ip.size(), [&](std::size_t k) {
+        if (!old->piece_ok[k]) return;
+        P<D> lo = ip[k].c[0], hi = ip[k].c[BoxPiece<D>::N - 1];
+        for (int a = 0; a < D; ++a) lo[a] -= reach, hi[a] += reach;
+        bool near = false;
+        gone.overlapping(lo, hi, [&](std::int32_t g) {
+          // Box distance from the piece to the removed facet's box.
+          double d2 = 0;
+          for (int a = 0; a < D; ++a) {
+            const double gap = std::max({0.0, removed[static_cast<std::size_t>(g)].first[a] - ip[k].c[BoxPiece<D>::N - 1][a],
+                                         ip[k].c[0][a] - removed[static_cast<std::size_t>(g)].second[a]});
+            d2 += gap * gap;
+          }
+          if (d2 <= reach * reach) near = true;
+        });
+        piece_known[k] = !near;
+      });
+    }
+    std::vector<BoxPiece<D>> check;
+    std::vector<std::uint32_t> check_piece;
+    for (std::size_t k = 0; k < ip.size(); ++k)
+      if (!piece_known[k]) check.push_back(ip[k]), check_piece.push_back(static_cast<std::uint32_t>(k));
+    // The targets: L's facets, or when few pieces are left to check, only the
+    // facets within reach of one (the others are farther than the bound from
+    // every such piece, so they cannot certify it; dropping them only makes
+    // distances larger, never a violation disappear).
+    FacetTargets<D> mesh;
+    if (!check.empty()) {
+      if (check.size() * 4 < ip.size()) {
+        const double reach = h_im + in.tolerance;
+        geom::Bvh<D> near;
+        {
+          std::vector<P<D>> lo(check.size()), hi(check.size());
+          for (std::size_t q = 0; q < check.size(); ++q) {
+            lo[q] = check[q].c[0], hi[q] = check[q].c[BoxPiece<D>::N - 1];
+            for (int a = 0; a < D; ++a) lo[q][a] -= reach, hi[q][a] += reach;
+          }
+          near.build(lo, hi);
+        }
+        std::vector<char> keep(nf, 0);
+        tbb::parallel_for(std::size_t(0), nf, [&](std::size_t k) {
+          const auto& f = facets[static_cast<std::size_t>(ids.second[k])];
+          P<D> lo = u[static_cast<std::size_t>(f.v[0])], hi = lo;
+          for (int j = 1; j < D; ++j)
+            for (int a = 0; a < D; ++a)
+              lo[a] = std::min(lo[a], u[static_cast<std::size_t>(f.v[j])][a]), hi[a] = std::max(hi[a], u[static_cast<std::size_t>(f.v[j])][a]);
+          bool any = false;
+          near.overlapping(lo, hi, [&](std::int32_t q) {
+            bool hit = true;
+            for (int a = 0; a < D; ++a) {
+              const double plo = check[static_cast<std::size_t>(q)].c[0][a] - reach, phi = check[static_cast<std::size_t>(q)].c[BoxPiece<D>::N - 1][a] + reach;
+              hit = hit && !(hi[a] < plo || lo[a] > phi);
+            }
+            any = any || hit;
+          });
+          keep[k] = any;
+        });
+        std::vector<std::int32_t> subset;
+        for (std::size_t k = 0; k < nf; ++k)
+          if (keep[k]) subset.push_back(ids.second[k]);
+        mesh.build(facets, subset, u, iu, 0.0);
+      } else {
+        mesh.build(facets, ids.second, u, iu, 0.0);
+      }
+    }
+    const auto bad_c = violations<D>(check, mesh, h_im, in.tolerance);
+    std::vector<char> bad_i(ip.size(), 0);
+    for (std::size_t q = 0; q < check.size(); ++q) bad_i[check_piece[q]] = bad_c[q];
     std::int32_t last = -1;
     for (std::size_t k = 0; k < ip.size(); ++k) {
       if (!bad_i[k] || piece_face[k] == last) continue;
@@ -137,6 +318,25 @@ FidelityVerdict fidelity_splits(const FidelityInput<D>& in, std::vector<char>& s
       marked = false;
       leaves_near_face<D>(*in.tree, *in.rooted, image.rects[static_cast<std::size_t>(last)], in.ref->offsets, mark);
       verdict.splittable += marked;
+    }
+    if (in.memo) {
+      in.memo->facets_checked += static_cast<std::int64_t>(mp.size());
+      in.memo->pieces_checked += static_cast<std::int64_t>(check.size());
+      auto& m = in.memo->materials[label];
+      m.facets.resize(nf);
+      m.facet_ok.resize(nf);
+      bool all = true;
+      for (std::size_t i = 0; i < nf; ++i) {
+        m.facets[i] = keys[by_key[i]];
+        m.facet_ok[i] = !facet_bad[by_key[i]];
+        all = all && m.facet_ok[i];
+      }
+      m.piece_ok.resize(ip.size());
+      for (std::size_t k = 0; k < ip.size(); ++k) {
+        m.piece_ok[k] = !bad_i[k];
+        all = all && m.piece_ok[k];
+      }
+      m.all_ok = all;
     }
   }
   return verdict;

@@ -43,7 +43,7 @@ Vec<3> lattice_to_u(const RootedGrid<3>& g, const Lattice<3>& p) { return g.to_u
 namespace {
 
 FidelityVerdict fidelity_splits(const Refined& rf, const detail::FidelityReference<3>& ref, const RefineOptions& opt,
-                                std::vector<char>& split) {
+                                std::vector<char>& split, FidelityMemo<3>* memo) {
   FidelityInput<3> in;
   in.ref = &ref;
   in.rooted = &rf.rooted;
@@ -54,6 +54,7 @@ FidelityVerdict fidelity_splits(const Refined& rf, const detail::FidelityReferen
   in.owners = &rf.surface.owners;
   in.h_im = opt.h_im, in.h_mi = opt.h_mi, in.tolerance = opt.certify_tolerance;
   in.background = opt.background;
+  in.memo = memo;
   return surface::fidelity_splits<3>(in, split);
 }
 
@@ -243,6 +244,7 @@ Refined refine(const IsoGrid<3>& grid, const RefineOptions& opt) {
   rf.stats.seconds.emplace_back("presplit", now() - t0);
   t0 = now();
   double t_analysis = 0, t_surface = 0, t_fidelity = 0, t_verify = 0;
+  FidelityMemo<3> fidelity_memo;  // what the last fidelity round proved
   const TopologyInvariants image_topo = image_topology(grid, opt.background);
   rf.stats.seconds.emplace_back("image topology", now() - t0);
   // Rounds: analyse the active leaves (all at first; then those whose
@@ -303,18 +305,21 @@ Refined refine(const IsoGrid<3>& grid, const RefineOptions& opt) {
     debug_memory("surface");
     t = now();
     std::fill(split.begin(), split.end(), 0);
-    const FidelityVerdict fv = fidelity_splits(rf, ref, opt, split);
+    const FidelityVerdict fv = fidelity_splits(rf, ref, opt, split, opt.incremental_fidelity ? &fidelity_memo : nullptr);
     t_fidelity += now() - t;
     debug_memory("fidelity");
     std::size_t m = 0;
     for (char c : split) m += c != 0;
     if (fv.violations > 0 && m == 0) throw Failure(unreachable_bound_message(grid, opt.h_im, opt.h_mi, opt.world_unit));
-    if (std::getenv("HORD_DEBUG")) fmt::print(stderr, "round {}: fidelity splits {} ({:.2f}s)\n", rf.stats.rounds, m, now() - t);
+    if (std::getenv("HORD_DEBUG"))
+      fmt::print(stderr, "round {}: fidelity splits {} ({:.2f}s; checked {} facets, {} pieces)\n", rf.stats.rounds, m, now() - t,
+                 fidelity_memo.facets_checked, fidelity_memo.pieces_checked);
     if (!m) {
       // Every local condition and both bounds hold. Verify the topology of the
       // whole filled mesh against the image; where it differs, refine around
       // the points where the boundary complexes differ (worst case: down to
       // voxels, which are exact).
+      fidelity_memo = {};  // freed before the peak (a later round checks in full)
       t = now();
       const std::size_t culprits = topology_splits(rf, image_topo, split, &rf.fill);
       t_verify += now() - t;

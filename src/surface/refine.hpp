@@ -29,6 +29,9 @@ struct RefineOptions {
   // > 0: the user gave the bounds in world units (--mm), this many per iso
   // voxel; messages then speak in world units.
   double world_unit = 0;
+  // Fidelity rounds after the first check only what the refinement changed
+  // (FidelityMemo); false checks everything every round (for tests).
+  bool incremental_fidelity = true;
   std::function<void(const std::string&, double)> progress;
 };
 
