@@ -3,10 +3,14 @@
 #include <tbb/global_control.h>
 
 #include <cmath>
+#include <map>
+#include <random>
 #include <numbers>
 
 #include "hord/check.hpp"
 #include "hord/phantom.hpp"
+#include "hord/iso_grid.hpp"
+#include "hord/topology.hpp"
 #include "support/mesh_edit.hpp"
 #include "support/voxel_mesher.hpp"
 
@@ -328,5 +332,68 @@ TEST(CheckFidelity, BracketIsTightOnSlantedMeshes) {
     EXPECT_LE(m.image_to_mesh.hi - m.image_to_mesh.lo, o.tolerance + 1e-12);
     EXPECT_GT(m.mesh_to_image.lo, 0.05);
     EXPECT_LT(m.mesh_to_image.hi, 0.3);
+  }
+}
+
+// The image's region components, built in parallel slabs along z and joined
+// across slab boundaries, against a breadth-first search over closed voxels
+// (26-neighbours); random sparse labels make many components that cross the
+// slabs (one or two layers each here) and touch only at edges and corners.
+TEST(ImageTopology, RegionComponentsMatchBreadthFirstSearchAndDoNotDependOnThreads) {
+  std::mt19937 rng(5);
+  for (int trial = 0; trial < 6; ++trial) {
+    Image3 im;
+    im.dims = {13 + trial, 11, 40 + 3 * trial};
+    const std::int64_t n = static_cast<std::int64_t>(im.dims[0]) * im.dims[1] * im.dims[2];
+    im.labels.resize(static_cast<std::size_t>(n));
+    std::uniform_int_distribution<int> pick(0, 9);
+    for (auto& l : im.labels) {
+      const int x = pick(rng);
+      l = static_cast<Label>(x < 6 ? 0 : x - 5);  // background 60 %, labels 1..4
+    }
+    std::map<Label, std::int64_t> expected;  // components per label, by BFS
+    std::vector<char> seen(static_cast<std::size_t>(n), 0);
+    auto at = [&](int x, int y, int z) { return im.labels[static_cast<std::size_t>(x + im.dims[0] * (y + im.dims[1] * static_cast<std::int64_t>(z)))]; };
+    for (int z = 0; z < im.dims[2]; ++z)
+      for (int y = 0; y < im.dims[1]; ++y)
+        for (int x = 0; x < im.dims[0]; ++x) {
+          const std::size_t k = static_cast<std::size_t>(x + im.dims[0] * (y + im.dims[1] * static_cast<std::int64_t>(z)));
+          const Label l = im.labels[k];
+          if (l == 0 || seen[k]) continue;
+          ++expected[l];
+          std::vector<std::array<int, 3>> queue{{x, y, z}};
+          seen[k] = 1;
+          while (!queue.empty()) {
+            const auto p = queue.back();
+            queue.pop_back();
+            for (int dz = -1; dz <= 1; ++dz)
+              for (int dy = -1; dy <= 1; ++dy)
+                for (int dx = -1; dx <= 1; ++dx) {
+                  const int qx = p[0] + dx, qy = p[1] + dy, qz = p[2] + dz;
+                  if (qx < 0 || qy < 0 || qz < 0 || qx >= im.dims[0] || qy >= im.dims[1] || qz >= im.dims[2]) continue;
+                  const std::size_t q = static_cast<std::size_t>(qx + im.dims[0] * (qy + im.dims[1] * static_cast<std::int64_t>(qz)));
+                  if (seen[q] || at(qx, qy, qz) != l) continue;
+                  seen[q] = 1;
+                  queue.push_back({qx, qy, qz});
+                }
+          }
+        }
+    const IsoGrid<3> grid = make_iso_grid(im);
+    TopologyInvariants one, two;
+    {
+      tbb::global_control c(tbb::global_control::max_allowed_parallelism, 1);
+      one = image_topology(grid, 0);
+    }
+    {
+      tbb::global_control c(tbb::global_control::max_allowed_parallelism, 2);
+      two = image_topology(grid, 0);
+    }
+    ASSERT_EQ(one.materials.size(), expected.size());
+    for (const auto& m : one.materials) EXPECT_EQ(m.region.components(), expected[static_cast<Label>(m.label)]) << "trial " << trial << " label " << m.label;
+    EXPECT_TRUE(compare_topology(one, two).empty());
+    for (std::size_t i = 0; i < one.materials.size(); ++i) {
+      EXPECT_EQ(one.materials[i].region, two.materials[i].region);
+      EXPECT_EQ(one.materials[i].boundary, two.materials[i].boundary);
+    }
   }
 }

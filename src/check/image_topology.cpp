@@ -54,10 +54,16 @@ TopologyInvariants image_topology(const IsoGrid<D>& g, Label background) {
       if (key > 0) offsets.push_back(o);
     }
   }
+  // Union-find with the smallest index as every set's root, so the partition
+  // fixes the roots. Built in slabs along the last axis in parallel (a slab's
+  // unions stay inside its index range), then across the slab boundaries.
   detail::UnionFind uf(static_cast<std::size_t>(n));
-  for (std::int64_t k = 0; k < n; ++k) {
+  const std::int64_t layer = n / std::max<std::int64_t>(1, dims[D - 1]);  // voxels per last-axis layer
+  const std::int64_t slabs = std::min<std::int64_t>(dims[D - 1], 32);
+  auto slab_begin = [&](std::int64_t s) { return dims[D - 1] * s / slabs; };
+  auto unite_around = [&](std::int64_t k, std::int64_t z_end) {
     const Label l = lab[static_cast<std::size_t>(k)];
-    if (l == background) continue;
+    if (l == background) return;
     const IVec<D> i = unlinear<D>(k, dims);
     for (const auto& o : offsets) {
       IVec<D> j{};
@@ -66,26 +72,56 @@ TopologyInvariants image_topology(const IsoGrid<D>& g, Label background) {
         j[a] = i[a] + o[a];
         if (j[a] < 0 || j[a] >= dims[a]) in = false;
       }
-      if (!in) continue;
+      if (!in || j[D - 1] >= z_end) continue;
       const std::int64_t kj = linear<D>(j, dims);
       if (lab[static_cast<std::size_t>(kj)] == l) uf.unite(static_cast<std::int32_t>(k), static_cast<std::int32_t>(kj));
     }
+  };
+  tbb::parallel_for(std::int64_t(0), slabs, [&](std::int64_t s) {
+    const std::int64_t z0 = slab_begin(s), z1 = slab_begin(s + 1);
+    for (std::int64_t k = z0 * layer; k < z1 * layer; ++k) unite_around(k, z1);
+  });
+  for (std::int64_t s = 1; s < slabs; ++s) {  // the last layer of each slab with the next slab's first
+    const std::int64_t z = slab_begin(s) - 1;
+    for (std::int64_t k = z * layer; k < (z + 1) * layer; ++k) unite_around(k, z + 2);
   }
-  // Compact component ids; per label the list of its components.
+  // Compact component ids in index order of their roots (= of first voxels).
   std::vector<std::int32_t> comp(static_cast<std::size_t>(n), -1);
   std::vector<Label> comp_label;
-  std::vector<std::int64_t> label_cells(kMaxLabel + 1, 0);
-  for (std::int64_t k = 0; k < n; ++k) {
-    const Label l = lab[static_cast<std::size_t>(k)];
-    if (l == background) continue;
-    ++label_cells[l];
-    const auto r = static_cast<std::size_t>(uf.find(static_cast<std::int32_t>(k)));
-    if (comp[r] < 0) {
-      comp[r] = static_cast<std::int32_t>(comp_label.size());
-      comp_label.push_back(l);
+  // Roots numbered in index order: counted per chunk in parallel, then offset.
+  constexpr std::int64_t kChunk = 1 << 16;
+  const std::int64_t chunks = (n + kChunk - 1) / kChunk;
+  std::vector<std::int32_t> chunk_roots(static_cast<std::size_t>(chunks) + 1, 0);
+  auto is_root = [&](std::int64_t k) { return lab[static_cast<std::size_t>(k)] != background && uf.parent[static_cast<std::size_t>(k)] == k; };
+  tbb::parallel_for(std::int64_t(0), chunks, [&](std::int64_t c) {
+    std::int32_t m = 0;
+    for (std::int64_t k = c * kChunk; k < std::min(n, (c + 1) * kChunk); ++k) m += is_root(k);
+    chunk_roots[static_cast<std::size_t>(c) + 1] = m;
+  });
+  for (std::int64_t c = 0; c < chunks; ++c) chunk_roots[static_cast<std::size_t>(c) + 1] += chunk_roots[static_cast<std::size_t>(c)];
+  comp_label.resize(static_cast<std::size_t>(chunk_roots.back()));
+  // A root's id goes in comp[root] first; the other voxels read it after.
+  tbb::parallel_for(std::int64_t(0), chunks, [&](std::int64_t c) {
+    std::int32_t id = chunk_roots[static_cast<std::size_t>(c)];
+    for (std::int64_t k = c * kChunk; k < std::min(n, (c + 1) * kChunk); ++k)
+      if (is_root(k)) comp[static_cast<std::size_t>(k)] = id, comp_label[static_cast<std::size_t>(id++)] = lab[static_cast<std::size_t>(k)];
+  });
+  tbb::combinable<std::vector<std::int64_t>> cells_local([] { return std::vector<std::int64_t>(kMaxLabel + 1, 0); });
+  tbb::parallel_for(tbb::blocked_range<std::int64_t>(0, n, 1 << 16), [&](const auto& r) {
+    auto& cells = cells_local.local();
+    for (std::int64_t k = r.begin(); k != r.end(); ++k) {
+      const Label l = lab[static_cast<std::size_t>(k)];
+      if (l == background) continue;
+      ++cells[l];
+      std::int32_t x = static_cast<std::int32_t>(k);  // read-only find: no compression races
+      while (uf.parent[static_cast<std::size_t>(x)] != x) x = uf.parent[static_cast<std::size_t>(x)];
+      if (x != k) comp[static_cast<std::size_t>(k)] = comp[static_cast<std::size_t>(x)];
     }
-    comp[static_cast<std::size_t>(k)] = comp[r];
-  }
+  });
+  std::vector<std::int64_t> label_cells(kMaxLabel + 1, 0);
+  cells_local.combine_each([&](const std::vector<std::int64_t>& c) {
+    for (std::size_t l = 0; l < c.size(); ++l) label_cells[l] += c[l];
+  });
   uf.parent = {};
   const std::size_t ncomp = comp_label.size();
 
@@ -110,7 +146,7 @@ TopologyInvariants image_topology(const IsoGrid<D>& g, Label background) {
           v[a] = p[a] - 1 + ((c >> a) & 1);
           if (v[a] < 0 || v[a] >= dims[a]) in = false;
         }
-        any = in && comp[static_cast<std::size_t>(linear<D>(v, dims))] >= 0;
+        any = in && lab[static_cast<std::size_t>(linear<D>(v, dims))] != background;  // half the bytes of comp
       }
       if (!any) continue;
       for (int S = 0; S < (1 << D); ++S) {
