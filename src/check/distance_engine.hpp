@@ -44,8 +44,10 @@ template <int D>
 struct Best {
   double d = -1;
   P<D> where{};
+  // The largest value, and of equal ones the lowest point: the same answer
+  // whichever thread saw which point.
   void offer(double v, const P<D>& q) {
-    if (v > d) d = v, where = q;
+    if (v > d || (v == d && q < where)) d = v, where = q;
   }
 };
 
@@ -434,9 +436,16 @@ DirectedDistance directed(const std::vector<Piece>& sources, const Targets& targ
     return out;
   }
   const std::size_t n = sources.size();
-  Lower lower;
+  // Deterministic for any thread count: each phase prunes against the lower
+  // bound the previous phases reached (fixed while it runs), and the branch
+  // and bound of one piece also against what that piece found itself.
   tbb::combinable<Best<D>> best;
   std::vector<double> ub(n);
+  auto lower_of = [&] {
+    double lo = 0;
+    best.combine_each([&](const Best<D>& b) { lo = std::max(lo, b.d); });
+    return lo;
+  };
 
   // Phase 1: centre of every primitive.
   tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 512), [&](const auto& r) {
@@ -446,37 +455,40 @@ DirectedDistance directed(const std::vector<Piece>& sources, const Targets& targ
       const P<D> m = s.centre();
       const auto [d2, id] = targets.nearest(m);
       const double d = std::sqrt(d2);
-      lower.raise(d);
       b.offer(d, m);
       ub[i] = std::min(targets.upper(s.c, id), d + radius<D>(s.c, m));
     }
   });
   // Phase 2: corners of the unresolved ones, raising the lower bound before refining.
-  const double tol0 = tol;
+  const double lower1 = lower_of();
   tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 256), [&](const auto& r) {
     auto& b = best.local();
     for (std::size_t i = r.begin(); i != r.end(); ++i) {
-      if (ub[i] <= lower.get() + tol0) continue;
+      if (ub[i] <= lower1 + tol) continue;
       for (const auto& c : sources[i].c) {
         const auto [d2, id] = targets.nearest(c);
-        const double d = std::sqrt(d2);
-        lower.raise(d);
-        b.offer(d, c);
+        b.offer(std::sqrt(d2), c);
         ub[i] = std::min(ub[i], targets.upper(sources[i].c, id));
       }
     }
   });
   // Phase 3: branch and bound on what is left.
+  const double lower2 = lower_of();
   tbb::combinable<double> high([] { return 0.0; });
   tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 64), [&](const auto& r) {
     auto& b = best.local();
     auto& h = high.local();
     std::vector<std::pair<Piece, int>> stack;
     for (std::size_t i = r.begin(); i != r.end(); ++i) {
-      if (ub[i] <= lower.get() + tol) {
+      if (ub[i] <= lower2 + tol) {
         h = std::max(h, ub[i]);
         continue;
       }
+      double lower = lower2;  // this piece's own lower bound from here on
+      auto see = [&](double d, const P<D>& q) {
+        lower = std::max(lower, d);
+        b.offer(d, q);
+      };
       stack.clear();
       sources[i].split([&](const Piece& p) { stack.emplace_back(p, 1); });
       while (!stack.empty()) {
@@ -486,19 +498,16 @@ DirectedDistance directed(const std::vector<Piece>& sources, const Targets& targ
         const double rad = radius<D>(p.c, m);
         const auto [d2, id] = targets.nearest(m);
         const double d = std::sqrt(d2);
-        lower.raise(d);
-        b.offer(d, m);
+        see(d, m);
         double u = std::min(targets.upper(p.c, id), d + rad);
-        if (u > lower.get() + tol) {
+        if (u > lower + tol) {
           for (const auto& c : p.c) {
             const auto [cd2, cid] = targets.nearest(c);
-            const double cd = std::sqrt(cd2);
-            lower.raise(cd);
-            b.offer(cd, c);
+            see(std::sqrt(cd2), c);
             u = std::min(u, targets.upper(p.c, cid));
           }
         }
-        if (u <= lower.get() + tol || rad <= 0.5 * tol || depth >= kMaxDepth) {
+        if (u <= lower + tol || rad <= 0.5 * tol || depth >= kMaxDepth) {
           h = std::max(h, u);
           continue;
         }
