@@ -21,6 +21,7 @@
 #include "hord/mesh_io.hpp"
 #include "hord/mesher.hpp"
 #include "hord/phantom.hpp"
+#include "support/random_images.hpp"
 #include "support/paths.hpp"
 #include "support/voxel_mesher.hpp"
 
@@ -157,25 +158,7 @@ Mesh<D> hord_mesh(const LabelImage<D>& im, double h, bool decimate, bool keep_ba
 
 Image3 random_image3(unsigned seed, int n, int labels) {
   std::mt19937 rng(seed);
-  std::uniform_real_distribution<double> u(0, n);
-  std::vector<std::array<double, 4>> bumps(6);
-  for (auto& b : bumps) b = {u(rng), u(rng), u(rng), 2.0 + u(rng) / 4};
-  Image3 im;
-  im.dims = {n, n, n};
-  im.labels.resize(static_cast<std::size_t>(n * n * n));
-  for (int z = 0; z < n; ++z)
-    for (int y = 0; y < n; ++y)
-      for (int x = 0; x < n; ++x) {
-        Label best = 0;
-        double bv = 1.0;
-        for (std::size_t k = 0; k < bumps.size(); ++k) {
-          const auto& b = bumps[k];
-          const double d = std::hypot(x - b[0], y - b[1], z - b[2]) / b[3];
-          if (d < bv) bv = d, best = static_cast<Label>(1 + k % static_cast<std::size_t>(labels));
-        }
-        im.labels[static_cast<std::size_t>(x + n * (y + n * z))] = best;
-      }
-  return im;
+  return test::random_balls(rng, n, labels);
 }
 
 Image2 random_image2(unsigned seed, int n, int labels) {

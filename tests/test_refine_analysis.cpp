@@ -10,6 +10,7 @@
 #include "hord/iso_grid.hpp"
 #include "hord/phantom.hpp"
 #include "hord/surface.hpp"
+#include "support/random_images.hpp"
 #include "surface/refine.hpp"
 
 using namespace hord;
@@ -37,25 +38,7 @@ void expect_incremental_complete(const Image3& im, double h, const std::string& 
 
 Image3 random_bumps(unsigned seed, int n, int materials) {
   std::mt19937 rng(seed);
-  std::uniform_real_distribution<double> u(0, n);
-  std::vector<std::array<double, 4>> bumps(7);
-  for (auto& b : bumps) b = {u(rng), u(rng), u(rng), 1.5 + u(rng) / 4};
-  Image3 im;
-  im.dims = {n, n, n};
-  im.labels.resize(static_cast<std::size_t>(n) * n * n);
-  for (int z = 0; z < n; ++z)
-    for (int y = 0; y < n; ++y)
-      for (int x = 0; x < n; ++x) {
-        Label best = 0;
-        double bv = 1.0;
-        for (std::size_t k = 0; k < bumps.size(); ++k) {
-          const auto& b = bumps[k];
-          const double d = std::hypot(x - b[0], y - b[1], z - b[2]) / b[3];
-          if (d < bv) bv = d, best = static_cast<Label>(1 + k % static_cast<std::size_t>(materials));
-        }
-        im.labels[static_cast<std::size_t>(x + n * (y + n * z))] = best;
-      }
-  return im;
+  return test::random_balls(rng, n, materials, 7, 1.5);
 }
 
 }  // namespace

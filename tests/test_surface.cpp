@@ -7,6 +7,7 @@
 
 #include "hord/phantom.hpp"
 #include "hord/surface.hpp"
+#include "support/random_images.hpp"
 #include "support/surface_checks.hpp"
 
 using namespace hord;
@@ -78,25 +79,7 @@ TEST(Surface, RandomImages) {
   // with junctions, thin parts and holes.
   std::mt19937 rng(7);
   for (int trial = 0; trial < 20; ++trial) {
-    const int n = 16;
-    std::uniform_real_distribution<double> u(0, n);
-    std::vector<std::array<double, 4>> bumps(6);
-    for (auto& b : bumps) b = {u(rng), u(rng), u(rng), 2.0 + u(rng) / 4};
-    Image3 im;
-    im.dims = {n, n, n};
-    im.labels.resize(static_cast<std::size_t>(n * n * n));
-    for (int z = 0; z < n; ++z)
-      for (int y = 0; y < n; ++y)
-        for (int x = 0; x < n; ++x) {
-          Label best = 0;
-          double bv = 1.0;
-          for (std::size_t k = 0; k < bumps.size(); ++k) {
-            const auto& b = bumps[k];
-            const double d = std::hypot(x - b[0], y - b[1], z - b[2]) / b[3];
-            if (d < bv) bv = d, best = static_cast<Label>(1 + k % 3);
-          }
-          im.labels[static_cast<std::size_t>(x + n * (y + n * z))] = best;
-        }
+    const Image3 im = test::random_balls(rng, 16, 3);
     for (double h : {0.0, 1.0, 2.0}) expect_good(im, h, "random image " + std::to_string(trial));
   }
 }

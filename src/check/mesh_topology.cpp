@@ -143,12 +143,16 @@ TopologyInvariants mesh_topology(const Mesh<D>& mesh, std::int32_t background, c
   std::map<std::int32_t, std::int32_t> bnd_group;
   std::int32_t ng = 0;
   for (const auto& m : out.materials) bnd_group[m.label] = ng++;
+  // Mesh labels are any int32 (a mesh read from a file): flat only over a
+  // label range of at most 2^16.
   std::vector<std::int32_t> bnd_of;  // label - lowest label -> group
-  const std::int32_t lowest = out.materials.empty() ? 0 : out.materials.front().label;
-  if (!out.materials.empty()) {
+  const std::int64_t lowest = out.materials.empty() ? 0 : out.materials.front().label;
+  const bool flat = !out.materials.empty() && std::int64_t(out.materials.back().label) - lowest < (std::int64_t(1) << 16);
+  if (flat) {
     bnd_of.assign(static_cast<std::size_t>(out.materials.back().label - lowest + 1), -1);
     for (const auto& [l, g] : bnd_group) bnd_of[static_cast<std::size_t>(l - lowest)] = g;
   }
+  auto boundary_group = [&](std::int32_t l) { return flat ? bnd_of[static_cast<std::size_t>(l - lowest)] : bnd_group[l]; };
   util::FlatKeyIndex pair_index;
   std::vector<std::pair<std::int32_t, std::int32_t>> group_pair;  // per pair group (from ng0)
   const std::int32_t ng0 = ng;
@@ -163,7 +167,7 @@ TopologyInvariants mesh_topology(const Mesh<D>& mesh, std::int32_t background, c
   std::vector<GroupedCell<D>> cells;
   cells.reserve(facets.size() * 2);
   for (const auto& f : facets) {
-    GroupedCell<D> gc{bnd_of[static_cast<std::size_t>(f.inside - lowest)], {}};
+    GroupedCell<D> gc{boundary_group(f.inside), {}};
     for (int k = 0; k < D; ++k) gc.v[k] = f.v[k];
     cells.push_back(gc);
     // Each interface facet once: from its lower-label side, or from the material against background.
