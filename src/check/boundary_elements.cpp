@@ -97,7 +97,7 @@ std::vector<MeshFacet<D>> mesh_boundary_facets(const Mesh<D>& mesh, const std::v
   for (const auto& p : part) total += p.size();
   std::vector<MeshFacet<D>> out;
   out.reserve(total);
-  for (const auto& p : part) out.insert(out.end(), p.begin(), p.end());
+  for (auto& p : part) out.insert(out.end(), p.begin(), p.end()), p = {};
   return out;
 }
 

@@ -472,49 +472,68 @@ DirectedDistance directed(const std::vector<Piece>& sources, const Targets& targ
       }
     }
   });
-  // Phase 3: branch and bound on what is left.
-  const double lower2 = lower_of();
+  // Phase 3: branch and bound on what is left, the pieces with the largest
+  // upper bounds first, in batches: each batch prunes against the lower bound
+  // reached before it (fixed while it runs) and each piece also against its
+  // own finds, so the result does not depend on the scheduling.
+  double lower = lower_of();
+  double h_all = 0;
+  std::vector<std::uint32_t> open;
+  for (std::size_t i = 0; i < n; ++i) {
+    if (ub[i] <= lower + tol)
+      h_all = std::max(h_all, ub[i]);
+    else
+      open.push_back(static_cast<std::uint32_t>(i));
+  }
+  std::sort(open.begin(), open.end(), [&](std::uint32_t x, std::uint32_t y) { return ub[x] > ub[y] || (ub[x] == ub[y] && x < y); });
   tbb::combinable<double> high([] { return 0.0; });
-  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 64), [&](const auto& r) {
-    auto& b = best.local();
-    auto& h = high.local();
-    std::vector<std::pair<Piece, int>> stack;
-    for (std::size_t i = r.begin(); i != r.end(); ++i) {
-      if (ub[i] <= lower2 + tol) {
-        h = std::max(h, ub[i]);
-        continue;
-      }
-      double lower = lower2;  // this piece's own lower bound from here on
-      auto see = [&](double d, const P<D>& q) {
-        lower = std::max(lower, d);
-        b.offer(d, q);
-      };
-      stack.clear();
-      sources[i].split([&](const Piece& p) { stack.emplace_back(p, 1); });
-      while (!stack.empty()) {
-        auto [p, depth] = stack.back();
-        stack.pop_back();
-        const P<D> m = p.centre();
-        const double rad = radius<D>(p.c, m);
-        const auto [d2, id] = targets.nearest(m);
-        const double d = std::sqrt(d2);
-        see(d, m);
-        double u = std::min(targets.upper(p.c, id), d + rad);
-        if (u > lower + tol) {
-          for (const auto& c : p.c) {
-            const auto [cd2, cid] = targets.nearest(c);
-            see(std::sqrt(cd2), c);
-            u = std::min(u, targets.upper(p.c, cid));
-          }
-        }
-        if (u <= lower + tol || rad <= 0.5 * tol || depth >= kMaxDepth) {
-          h = std::max(h, u);
+  for (std::size_t b = 0, size = 64; b < open.size(); b += size, size = std::min<std::size_t>(size * 2, 4096)) {
+    const std::size_t e = std::min(open.size(), b + size);
+    const double frozen = lower;
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(b, e, 8), [&](const auto& r) {
+      auto& best_here = best.local();
+      auto& h = high.local();
+      std::vector<std::pair<Piece, int>> stack;
+      for (std::size_t k = r.begin(); k != r.end(); ++k) {
+        const std::size_t i = open[k];
+        if (ub[i] <= frozen + tol) {
+          h = std::max(h, ub[i]);
           continue;
         }
-        p.split([&, next = depth + 1](const Piece& q) { stack.emplace_back(q, next); });
+        double low = frozen;  // this piece's own lower bound from here on
+        auto see = [&](double d, const P<D>& q) {
+          low = std::max(low, d);
+          best_here.offer(d, q);
+        };
+        stack.clear();
+        sources[i].split([&](const Piece& p) { stack.emplace_back(p, 1); });
+        while (!stack.empty()) {
+          auto [p, depth] = stack.back();
+          stack.pop_back();
+          const P<D> m = p.centre();
+          const double rad = radius<D>(p.c, m);
+          const auto [d2, id] = targets.nearest(m);
+          const double d = std::sqrt(d2);
+          see(d, m);
+          double u = std::min(targets.upper(p.c, id), d + rad);
+          if (u > low + tol) {
+            for (const auto& c : p.c) {
+              const auto [cd2, cid] = targets.nearest(c);
+              see(std::sqrt(cd2), c);
+              u = std::min(u, targets.upper(p.c, cid));
+            }
+          }
+          if (u <= low + tol || rad <= 0.5 * tol || depth >= kMaxDepth) {
+            h = std::max(h, u);
+            continue;
+          }
+          p.split([&, next = depth + 1](const Piece& q) { stack.emplace_back(q, next); });
+        }
       }
-    }
-  });
+    });
+    lower = lower_of();
+  }
+  high.local() = std::max(high.local(), h_all);
   Best<D> all;
   best.combine_each([&](const Best<D>& b) {
     if (b.d > all.d || (b.d == all.d && b.where < all.where)) all = b;

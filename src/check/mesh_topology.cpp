@@ -163,7 +163,7 @@ TopologyInvariants mesh_topology(const Mesh<D>& mesh, std::int32_t background, c
     if (fresh) ++ng, group_pair.emplace_back(std::min(a, b), std::max(a, b));
     return g;
   };
-  const auto facets = detail::mesh_boundary_facets(mesh, nb, use, background);
+  auto facets = detail::mesh_boundary_facets(mesh, nb, use, background);
   std::vector<GroupedCell<D>> cells;
   cells.reserve(facets.size() * 2);
   for (const auto& f : facets) {
@@ -176,6 +176,7 @@ TopologyInvariants mesh_topology(const Mesh<D>& mesh, std::int32_t background, c
       cells.push_back(gc);
     }
   }
+  facets = {};  // not held beside the grouped cells (this is refinement's peak)
   std::map<std::pair<std::int32_t, std::int32_t>, std::int32_t> pair_group;  // sorted, for the output
   for (std::size_t k = 0; k < group_pair.size(); ++k) pair_group[group_pair[k]] = ng0 + static_cast<std::int32_t>(k);
   std::vector<std::int64_t> group_facets(static_cast<std::size_t>(ng), 0);
