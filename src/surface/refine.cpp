@@ -89,8 +89,11 @@ void for_each_touching(const LinearTree<3>& t, std::size_t i, F&& f) {
 
 std::vector<std::uint32_t> active_from(const LinearTree<3>& now, const std::vector<char>& fresh) {
   std::vector<char> act(now.size(), 0);
-  for (std::size_t i = 0; i < now.size(); ++i)
-    if (fresh[i]) for_each_touching(now, i, [&](std::size_t k) { act[k] = 1; });
+  // In parallel: every writer stores the same 1, atomically.
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, now.size(), 1024), [&](const auto& r) {
+    for (std::size_t i = r.begin(); i != r.end(); ++i)
+      if (fresh[i]) for_each_touching(now, i, [&](std::size_t k) { __atomic_store_n(&act[k], 1, __ATOMIC_RELAXED); });
+  });
   std::vector<std::uint32_t> out;
   for (std::size_t i = 0; i < now.size(); ++i)
     if (act[i]) out.push_back(static_cast<std::uint32_t>(i));
@@ -252,7 +255,9 @@ Refined refine(const IsoGrid<3>& grid, const RefineOptions& opt) {
   // surface from a full analysis and check fidelity, which may split again.
   std::vector<std::uint32_t> active(rf.tree.size());
   for (std::size_t i = 0; i < active.size(); ++i) active[i] = static_cast<std::uint32_t>(i);
+  double t_split = 0;
   auto split_and_balance = [&](const std::vector<char>& split) {
+    const double ts = now();
     std::vector<char> fresh;
     fresh.reserve(rf.tree.size());
     for (std::size_t i = 0; i < rf.tree.size(); ++i) {
@@ -264,6 +269,7 @@ Refined refine(const IsoGrid<3>& grid, const RefineOptions& opt) {
     rf.tree = octree::split_leaves(rf.tree, split);
     rf.stats.balance_splits += static_cast<std::int64_t>(octree::balance_after_split(rf.tree, fresh));
     active = active_from(rf.tree, fresh);
+    t_split += now() - ts;
   };
   for (rf.stats.rounds = 1; rf.stats.rounds <= opt.max_rounds; ++rf.stats.rounds) {
     if (opt.progress) opt.progress("octree", std::min(0.95, rf.stats.rounds / 40.0));
@@ -338,6 +344,7 @@ Refined refine(const IsoGrid<3>& grid, const RefineOptions& opt) {
   rf.stats.seconds.emplace_back("surface", t_surface);
   rf.stats.seconds.emplace_back("fidelity", t_fidelity);
   rf.stats.seconds.emplace_back("verify", t_verify);
+  rf.stats.seconds.emplace_back("split", t_split);
   (void)t0;
   return rf;
 }
