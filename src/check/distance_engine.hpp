@@ -533,13 +533,12 @@ DirectedDistance directed(const std::vector<Piece>& sources, const Targets& targ
     });
     lower = lower_of();
   }
-  high.local() = std::max(high.local(), h_all);
   Best<D> all;
   best.combine_each([&](const Best<D>& b) {
     if (b.d > all.d || (b.d == all.d && b.where < all.where)) all = b;
   });
   out.lo = std::max(0.0, all.d);
-  out.hi = std::max(out.lo, high.combine([](double x, double y) { return std::max(x, y); }));
+  out.hi = std::max({out.lo, h_all, high.combine([](double x, double y) { return std::max(x, y); })});
   for (int a = 0; a < D; ++a) out.where[static_cast<std::size_t>(a)] = all.where[a];
   return out;
 }

@@ -78,6 +78,70 @@ octree::Lattice<D> unpack_lattice(std::uint64_t k) {
   for (int a = 0; a < D; ++a) p[a] = static_cast<std::int32_t>(k & ((std::uint64_t(1) << 21) - 1)), k >>= 21;
   return p;
 }
+
+// Per piece: certified before (piece_ok) and farther than `reach` (box to box)
+// from every removed facet's box, so still certified.
+template <int D>
+std::vector<char> far_from_removed(const std::vector<detail::engine::BoxPiece<D>>& pieces, const std::vector<char>& piece_ok,
+                                   const std::vector<geom::P<D>>& gone_lo, const std::vector<geom::P<D>>& gone_hi, double reach) {
+  constexpr std::size_t N = detail::engine::BoxPiece<D>::N;
+  geom::Bvh<D> gone;
+  gone.build(gone_lo, gone_hi);
+  std::vector<char> known(pieces.size(), 0);
+  tbb::parallel_for(std::size_t(0), pieces.size(), [&](std::size_t k) {
+    if (!piece_ok[k]) return;
+    const auto &plo = pieces[k].c[0], &phi = pieces[k].c[N - 1];
+    geom::P<D> lo = plo, hi = phi;
+    for (int a = 0; a < D; ++a) lo[a] -= reach, hi[a] += reach;
+    bool near = false;
+    gone.overlapping(lo, hi, [&](std::int32_t g) {
+      double d2 = 0;  // box distance from the piece to the removed facet's box
+      for (int a = 0; a < D; ++a) {
+        const double gap = std::max({0.0, gone_lo[static_cast<std::size_t>(g)][a] - phi[a], plo[a] - gone_hi[static_cast<std::size_t>(g)][a]});
+        d2 += gap * gap;
+      }
+      near = near || d2 <= reach * reach;
+    });
+    known[k] = !near;
+  });
+  return known;
+}
+
+// The facets `ids` whose box meets some piece's box grown by `reach`: the
+// others are farther than the bound from every such piece, so they cannot
+// certify it (dropping them only makes distances larger).
+template <int D>
+std::vector<std::int32_t> facets_near(const std::vector<detail::MeshFacet<D>>& facets, const std::vector<std::int32_t>& ids,
+                                      const std::vector<Vec<D>>& u, const std::vector<detail::engine::BoxPiece<D>>& pieces,
+                                      double reach) {
+  constexpr std::size_t N = detail::engine::BoxPiece<D>::N;
+  std::vector<geom::P<D>> lo(pieces.size()), hi(pieces.size());
+  for (std::size_t q = 0; q < pieces.size(); ++q) {
+    lo[q] = pieces[q].c[0], hi[q] = pieces[q].c[N - 1];
+    for (int a = 0; a < D; ++a) lo[q][a] -= reach, hi[q][a] += reach;
+  }
+  geom::Bvh<D> near;
+  near.build(lo, hi);
+  std::vector<char> keep(ids.size(), 0);
+  tbb::parallel_for(std::size_t(0), ids.size(), [&](std::size_t k) {
+    const auto& f = facets[static_cast<std::size_t>(ids[k])];
+    geom::P<D> flo = u[static_cast<std::size_t>(f.v[0])], fhi = flo;
+    for (int j = 1; j < D; ++j)
+      for (int a = 0; a < D; ++a)
+        flo[a] = std::min(flo[a], u[static_cast<std::size_t>(f.v[j])][a]), fhi[a] = std::max(fhi[a], u[static_cast<std::size_t>(f.v[j])][a]);
+    bool any = false;
+    near.overlapping(flo, fhi, [&](std::int32_t q) {
+      bool hit = true;
+      for (int a = 0; a < D; ++a) hit = hit && !(fhi[a] < lo[static_cast<std::size_t>(q)][a] || flo[a] > hi[static_cast<std::size_t>(q)][a]);
+      any = any || hit;
+    });
+    keep[k] = any;
+  });
+  std::vector<std::int32_t> subset;
+  for (std::size_t k = 0; k < ids.size(); ++k)
+    if (keep[k]) subset.push_back(ids[k]);
+  return subset;
+}
 }  // namespace detail_fidelity
 
 // The number of violations found, and how many of them could mark a leaf to
@@ -163,7 +227,7 @@ FidelityVerdict fidelity_splits(const FidelityInput<D>& in, std::vector<char>& s
     std::vector<typename Memo::Key> keys;
     std::vector<std::uint32_t> by_key;  // facet indices (into ids.second) in key order
     std::vector<char> facet_known(nf, 0);  // certified last round
-    std::vector<std::pair<P<D>, P<D>>> removed;  // boxes of L's facets gone since
+    std::vector<P<D>> gone_lo, gone_hi;  // boxes of L's facets gone since
     if (in.memo) {
       keys.resize(nf);
       by_key.resize(nf);
@@ -189,7 +253,7 @@ FidelityVerdict fidelity_splits(const FidelityInput<D>& in, std::vector<char>& s
               const Vec<D> q = in.rooted->to_u(detail_fidelity::unpack_lattice<D>(v));
               for (int a = 0; a < D; ++a) lo[a] = std::min(lo[a], q[a]), hi[a] = std::max(hi[a], q[a]);
             }
-            removed.emplace_back(lo, hi);
+            gone_lo.push_back(lo), gone_hi.push_back(hi);
             ++j;
           } else {
             facet_known[by_key[i]] = old->facet_ok[j];
@@ -197,7 +261,7 @@ FidelityVerdict fidelity_splits(const FidelityInput<D>& in, std::vector<char>& s
           }
         }
         // Unchanged surface, all certified last time: nothing to check.
-        if (removed.empty() && old->all_ok && old->facets.size() == nf) continue;
+        if (gone_lo.empty() && old->all_ok && old->facets.size() == nf) continue;
       }
     }
     FaceTargets<D> image;
@@ -234,78 +298,19 @@ FidelityVerdict fidelity_splits(const FidelityInput<D>& in, std::vector<char>& s
     // Pieces to check: all, or (with a memo) those not certified last time
     // and those within h_im of a removed facet.
     std::vector<char> piece_known(ip.size(), 0);
-    if (old && old->piece_ok.size() == ip.size()) {
-      geom::Bvh<D> gone;
-      {
-        std::vector<P<D>> lo(removed.size()), hi(removed.size());
-        for (std::size_t k = 0; k < removed.size(); ++k) lo[k] = removed[k].first, hi[k] = removed[k].second;
-        gone.build(lo, hi);
-      }
-      const double reach = h_im + in.tolerance;
-      tbb::parallel_for(std::size_t(0), ip.size(), [&](std::size_t k) {
-        if (!old->piece_ok[k]) return;
-        P<D> lo = ip[k].c[0], hi = ip[k].c[BoxPiece<D>::N - 1];
-        for (int a = 0; a < D; ++a) lo[a] -= reach, hi[a] += reach;
-        bool near = false;
-        gone.overlapping(lo, hi, [&](std::int32_t g) {
-          // Box distance from the piece to the removed facet's box.
-          double d2 = 0;
-          for (int a = 0; a < D; ++a) {
-            const double gap = std::max({0.0, removed[static_cast<std::size_t>(g)].first[a] - ip[k].c[BoxPiece<D>::N - 1][a],
-                                         ip[k].c[0][a] - removed[static_cast<std::size_t>(g)].second[a]});
-            d2 += gap * gap;
-          }
-          if (d2 <= reach * reach) near = true;
-        });
-        piece_known[k] = !near;
-      });
-    }
+    if (old && old->piece_ok.size() == ip.size()) piece_known = detail_fidelity::far_from_removed<D>(ip, old->piece_ok, gone_lo, gone_hi, h_im + in.tolerance);
     std::vector<BoxPiece<D>> check;
     std::vector<std::uint32_t> check_piece;
     for (std::size_t k = 0; k < ip.size(); ++k)
       if (!piece_known[k]) check.push_back(ip[k]), check_piece.push_back(static_cast<std::uint32_t>(k));
     // The targets: L's facets, or when few pieces are left to check, only the
-    // facets within reach of one (the others are farther than the bound from
-    // every such piece, so they cannot certify it; dropping them only makes
-    // distances larger, never a violation disappear).
+    // facets within reach of one (facets_near).
     FacetTargets<D> mesh;
     if (!check.empty()) {
-      if (check.size() * 4 < ip.size()) {
-        const double reach = h_im + in.tolerance;
-        geom::Bvh<D> near;
-        {
-          std::vector<P<D>> lo(check.size()), hi(check.size());
-          for (std::size_t q = 0; q < check.size(); ++q) {
-            lo[q] = check[q].c[0], hi[q] = check[q].c[BoxPiece<D>::N - 1];
-            for (int a = 0; a < D; ++a) lo[q][a] -= reach, hi[q][a] += reach;
-          }
-          near.build(lo, hi);
-        }
-        std::vector<char> keep(nf, 0);
-        tbb::parallel_for(std::size_t(0), nf, [&](std::size_t k) {
-          const auto& f = facets[static_cast<std::size_t>(ids.second[k])];
-          P<D> lo = u[static_cast<std::size_t>(f.v[0])], hi = lo;
-          for (int j = 1; j < D; ++j)
-            for (int a = 0; a < D; ++a)
-              lo[a] = std::min(lo[a], u[static_cast<std::size_t>(f.v[j])][a]), hi[a] = std::max(hi[a], u[static_cast<std::size_t>(f.v[j])][a]);
-          bool any = false;
-          near.overlapping(lo, hi, [&](std::int32_t q) {
-            bool hit = true;
-            for (int a = 0; a < D; ++a) {
-              const double plo = check[static_cast<std::size_t>(q)].c[0][a] - reach, phi = check[static_cast<std::size_t>(q)].c[BoxPiece<D>::N - 1][a] + reach;
-              hit = hit && !(hi[a] < plo || lo[a] > phi);
-            }
-            any = any || hit;
-          });
-          keep[k] = any;
-        });
-        std::vector<std::int32_t> subset;
-        for (std::size_t k = 0; k < nf; ++k)
-          if (keep[k]) subset.push_back(ids.second[k]);
-        mesh.build(facets, subset, u, iu, 0.0);
-      } else {
+      if (check.size() * 4 < ip.size())
+        mesh.build(facets, detail_fidelity::facets_near<D>(facets, ids.second, u, check, h_im + in.tolerance), u, iu, 0.0);
+      else
         mesh.build(facets, ids.second, u, iu, 0.0);
-      }
     }
     const auto bad_c = violations<D>(check, mesh, h_im, in.tolerance);
     std::vector<char> bad_i(ip.size(), 0);
