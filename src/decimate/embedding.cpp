@@ -116,6 +116,19 @@ void OuterBoundary::insert(const State& s, const TriKey& t, std::vector<std::siz
   });
 }
 
+void OuterBoundary::erase(const State& s, const TriKey& t) {
+  for_cells(s, t, [&](std::size_t c) {
+    const std::int32_t* it = cells_.begin(c);
+    const std::int32_t* end = cells_.end(c);
+    for (; it + kRecord <= end; it += kRecord)
+      if (it[0] == t.a && it[1] == t.b && it[2] == t.c) {
+        cells_.erase_record(c, static_cast<std::size_t>(it - cells_.begin(c)), kRecord);
+        end = cells_.end(c);
+        it -= kRecord;  // the last record moved here
+      }
+  });
+}
+
 void OuterBoundary::compact(const State& s, std::vector<std::size_t>& cells) {
   sort_unique(cells);
   const Region all;

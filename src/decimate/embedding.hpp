@@ -23,6 +23,10 @@ class OuterBoundary {
   void build(const State& s, int root_level, std::int32_t cell);
   // Adds t; the cells it was added to are appended to `dirty` (if given).
   void insert(const State& s, const TriKey& t, std::vector<std::size_t>* dirty = nullptr);
+  // Removes t's records (a face that stops being on the outer boundary), so
+  // that clash does not test stale faces: left in place they were two thirds
+  // of the faces whose boxes met a new triangle's.
+  void erase(const State& s, const TriKey& t);
   // Drops the faces no longer on the outer boundary from `cells` (between
   // parallel phases: no other edits at the same time).
   void compact(const State& s, std::vector<std::size_t>& cells);

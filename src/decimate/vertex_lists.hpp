@@ -68,6 +68,13 @@ class VertexLists {
         return;
       }
   }
+  // Removes the n entries at `at` (a record of n ints), moving the list's
+  // last n entries there.
+  void erase_record(std::size_t v, std::size_t at, std::int32_t n) {
+    auto& s = slot_[v];
+    s.size -= n;
+    std::copy(s.data + s.size, s.data + s.size + n, s.data + at);
+  }
   void clear(std::size_t v) { slot_[v].size = 0; }
   // Bytes held by the pool (for the cost model).
   std::size_t bytes() const {
