@@ -136,6 +136,34 @@ bool FidelityWitnesses::certify_entry(const State& s, std::int32_t face, std::ve
   return false;
 }
 
+// certify_entry's first try, found without gathering every triangle within
+// reach: the nearest triangle to the face's centre (ties: the lowest key, as
+// there; `tl` is sorted by key, so ids order like keys), when it lies within
+// h(I,M) (then every triangle tied with it is within reach, so certify_entry
+// would pick the same one) and certifies the face alone.
+bool FidelityWitnesses::nearest_certifies(const State& s, const geom::BoxFace<3>& rect, const geom::Bvh<3>& bvh,
+                                          const std::vector<TriKey>& tl, TriKey& out) const {
+  const auto centre = BoxPiece<3>::from(rect).centre();
+  auto dist2 = [&](const TriKey& t) {
+    return geom::point_triangle_dist2(centre, s.u[static_cast<std::size_t>(t.a)], s.u[static_cast<std::size_t>(t.b)],
+                                      s.u[static_cast<std::size_t>(t.c)]);
+  };
+  const auto [d2, id] = bvh.nearest(centre, [&](std::int32_t t) { return dist2(tl[static_cast<std::size_t>(t)]); });
+  if (id < 0 || d2 > h_im_ * h_im_) return false;
+  // The search prunes boxes at the best distance: gather the ties.
+  const double r = std::sqrt(d2) + 1e-9;
+  geom::P<3> lo = centre, hi = centre;
+  for (int x = 0; x < 3; ++x) lo[x] -= r, hi[x] += r;
+  double best = std::numeric_limits<double>::infinity();
+  std::int32_t best_id = -1;
+  bvh.overlapping(lo, hi, [&](std::int32_t t) {
+    const double d = dist2(tl[static_cast<std::size_t>(t)]);
+    if (d < best || (d == best && t < best_id)) best = d, best_id = t;
+  });
+  out = tl[static_cast<std::size_t>(best_id)];
+  return certified_by_one(s, rect, out, detail::certify_limit(h_im_));
+}
+
 void FidelityWitnesses::add_refs(std::int32_t id) {
   const auto& e = entries_[static_cast<std::size_t>(id)];
   for (int k = 0; k < e.n; ++k) {
@@ -219,11 +247,17 @@ void FidelityWitnesses::setup(const State& s, const detail::FidelityReference<3>
     R.fallback.resize(ids.size());
     tbb::parallel_for(std::size_t(0), ids.size(), [&](std::size_t k) {
       const auto rect = ref.rect(ref.faces[static_cast<std::size_t>(ids[k])]);
+      WitnessEntry e{l, ids[k], {}, 0};
+      if (nearest_certifies(s, rect, bvh, tl, e.w[0])) {
+        e.n = 1;
+        R.ok[k] = 1;
+        R.local[k] = e;
+        return;
+      }
       geom::P<3> qlo = rect.lo, qhi = rect.hi;
       for (int x = 0; x < 3; ++x) qlo[x] -= h_im + 1e-9, qhi[x] += h_im + 1e-9;
       std::vector<TriKey> cand;
       bvh.overlapping(qlo, qhi, [&](std::int32_t t) { cand.push_back(tl[static_cast<std::size_t>(t)]); });
-      WitnessEntry e{l, ids[k], {}, 0};
       R.ok[k] = certify_entry(s, ids[k], cand, e.w, e.n);
       R.local[k] = e;
       if (!R.ok[k]) R.fallback[k] = std::move(cand);

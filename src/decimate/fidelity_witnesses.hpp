@@ -18,6 +18,7 @@
 #include "check/fidelity_reference.hpp"
 #include "decimate/embedding.hpp"
 #include "decimate/mesh_state.hpp"
+#include "geometry/bvh.hpp"
 
 namespace hord::decimate {
 
@@ -58,6 +59,8 @@ class FidelityWitnesses {
   bool is_material(std::int32_t l) const { return l != kOutside && l != static_cast<std::int32_t>(background_); }
   bool certify_entry(const State& s, std::int32_t face, std::vector<TriKey>& cand, std::array<TriKey, kWitnesses>& out,
                      std::int8_t& n) const;
+  bool nearest_certifies(const State& s, const geom::BoxFace<3>& rect, const geom::Bvh<3>& bvh, const std::vector<TriKey>& tl,
+                         TriKey& out) const;
   void add_refs(std::int32_t id);
 
   const detail::FidelityReference<3>* ref_ = nullptr;
