@@ -138,6 +138,12 @@ struct Decimator {
     if (boundary && !boundary_links_ok(s, w.a, w.b, sa, w.link)) return kLink;
     w.lap(4);
     if (boundary) {
+      // The single manifold rule before the fidelity ones: it is cheaper and
+      // refuses thirty times as many (aal-half: 8 K cycles per pass, 41 K
+      // refusals, against 24 K for both distances and 1.4 K refusals).
+      leaves.union_of(a, b, w.leaves);
+      if (opt.single_manifold && !single_manifold(*in.tree, *in.rooted, w.leaves, sa.mats, opt.background)) return kManifold;
+      w.lap(7);
       w.moved.clear();
       for (const auto& f : w.a.faces)
         if (f.l0 != f.l1 && f.x != b && f.y != b) w.moved.push_back({tri_key(b, f.x, f.y), {f.l0, f.l1}});
@@ -147,9 +153,6 @@ struct Decimator {
       if (im == Tri::unknown) return kDeferred;
       if (im == Tri::no) return kImageToMesh;
       w.lap(6);
-      leaves.union_of(a, b, w.leaves);
-      if (opt.single_manifold && !single_manifold(*in.tree, *in.rooted, w.leaves, sa.mats, opt.background)) return kManifold;
-      w.lap(7);
     }
     const bool on_outer = std::find(sa.mats.begin(), sa.mats.end(), kOutside) != sa.mats.end();
     if (on_outer) {

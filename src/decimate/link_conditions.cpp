@@ -171,13 +171,18 @@ bool surface_link_ok(const Star& a, const Star& b, const std::function<bool(cons
 }
 
 bool region_link_ok(const State& s, const Star& a, const Star& b, std::int32_t label, LinkScratch& w) {
-  // Inside the sub-complex, a face seen by one of its tetrahedra only is on its boundary.
+  // Inside the sub-complex, a face seen by one of its tetrahedra only is on
+  // its boundary. Its faces are the star's with a side labelled `label`, in
+  // the same (sorted) order: filtered, not rebuilt.
   auto sub = [&](const Star& st, Star& out) {
     out.v = st.v;
     out.tets.clear();
     for (auto t : st.tets)
       if (s.lab[static_cast<std::size_t>(t)] == label) out.tets.push_back(t);
-    faces_of(s, st.v, out.tets, out.faces, w.faces);
+    out.faces.clear();
+    for (const auto& f : st.faces)
+      if (f.l0 == label || f.l1 == label)
+        out.faces.push_back({f.x, f.y, label, f.l0 == label && f.l1 == label ? label : kOutside, f.l0 == label ? f.t0 : -1});
   };
   sub(a, w.sa);
   sub(b, w.sb);

@@ -53,7 +53,7 @@ struct State {
 struct Face {
   std::int32_t x, y;    // x < y
   std::int32_t l0, l1;  // l1 = kOutside for a face on the outer boundary
-  std::int32_t t0;      // a tetrahedron holding it
+  std::int32_t t0;      // a tetrahedron holding it (-1 in a sub-complex's star when unknown)
 };
 
 // The alive tetrahedra around v.
