@@ -1273,6 +1273,43 @@ TEST(Embedding, OuterBoundaryInsertAddsFacesAndDeadFacesStopCounting) {
   EXPECT_EQ(ob.clash(*s, tri_key(8, 9, 10), -1, all), Tri::no);
 }
 
+TEST(Embedding, OuterBoundaryEraseDropsAFaceThatLeftTheBoundary) {
+  // T2 alive and indexed: the thin triangle clashes with it.
+  auto s = clash_state(true);
+  OuterBoundary ob;
+  ob.build(*s, 3, 8);
+  const Region all;
+  ASSERT_EQ(ob.clash(*s, tri_key(8, 9, 10), -1, all), Tri::yes);
+  const std::size_t bytes = ob.bytes();
+  // Erasing T2's faces (as a collapse does when they leave the outer
+  // boundary) removes every record: no clash although T2 is still alive.
+  for (const auto& t : {tri_key(4, 5, 6), tri_key(4, 5, 7), tri_key(4, 6, 7), tri_key(5, 6, 7)}) ob.erase(*s, t);
+  EXPECT_EQ(ob.clash(*s, tri_key(8, 9, 10), -1, all), Tri::no);
+  // Erasing a face that is not listed changes nothing; T1's faces stay.
+  ob.erase(*s, tri_key(11, 12, 13));
+  EXPECT_EQ(ob.clash(*s, tri_key(4, 15, 16), -1, all), Tri::no);  // it only met T2
+  // Inserted again, one face of T2 is found again (records are reused in place).
+  ob.insert(*s, tri_key(4, 5, 6));
+  ob.insert(*s, tri_key(4, 6, 7));
+  EXPECT_EQ(ob.clash(*s, tri_key(8, 9, 10), -1, all), Tri::yes);
+  EXPECT_EQ(ob.bytes(), bytes);
+}
+
+TEST(Decimation, LabelledFacesListsEachFaceBetweenLabelsOnceInKeyOrder) {
+  auto s = clash_state(true);
+  s->lab[1] = 2;  // T2 another material
+  const auto faces = labelled_faces(*s);
+  // Two disjoint tetrahedra: their eight faces, all on the outer boundary.
+  ASSERT_EQ(faces.size(), 8u);
+  for (std::size_t i = 0; i < faces.size(); ++i) {
+    EXPECT_EQ(faces[i].l1, kOutside);
+    if (i) {
+      EXPECT_TRUE(faces[i - 1].t < faces[i].t);
+    }
+  }
+  EXPECT_EQ(std::count_if(faces.begin(), faces.end(), [](const LabelledFace& f) { return f.l0 == 2; }), 4);
+}
+
 // ===========================================================================
 // fidelity_witnesses: FidelityWitnesses::mesh_to_image_ok, image_to_mesh, commit
 

@@ -50,6 +50,10 @@ struct Worker {
   std::vector<MovedTriangle> moved;
   std::vector<std::pair<std::int32_t, WitnessEntry>> updates;
   std::vector<std::int32_t> leaves, nb;
+  // A block's queue of edges (length^2, lower end, higher end): the first
+  // push, sorted once, and a heap of the edges pushed after collapses.
+  using Item = std::tuple<std::int64_t, std::int32_t, std::int32_t>;
+  std::vector<Item> first, heap;
   std::vector<std::uint32_t> mark;  // per vertex, == epoch when seen (edges_of)
   std::uint32_t epoch = 0;
   std::vector<std::size_t> dirty;  // outer-boundary cells edited in the current phase
@@ -245,8 +249,14 @@ struct Decimator {
   // first; an edge with both ends in the cube moves the higher index first.
   void process_block(Worker& w, const std::vector<std::int32_t>& verts, const Region& cube, const Region& r,
                      std::uint64_t phase) {
-    using Item = std::tuple<std::int64_t, std::int32_t, std::int32_t>;  // length^2, v < w
-    std::priority_queue<Item, std::vector<Item>, std::greater<Item>> heap;
+    // Shortest first, ties by ends: the order of one priority queue of every
+    // push, kept as the sorted first push merged with a heap of the later
+    // ones (the heap of all of them was a third of the driver's own time,
+    // mostly cache misses).
+    using Item = Worker::Item;
+    auto& first = w.first;
+    auto& heap = w.heap;
+    first.clear(), heap.clear();
     const std::uint64_t start = phase << 32;
     std::uint64_t step = 0;
     auto in_cube = [&](std::int32_t v) { return cube.contains(s.pts[static_cast<std::size_t>(v)]); };
@@ -262,15 +272,32 @@ struct Decimator {
             changed[static_cast<std::size_t>(x)] > tried[static_cast<std::size_t>(v)] ||
             (in_cube(x) && (changed[static_cast<std::size_t>(v)] > tried[static_cast<std::size_t>(x)] ||
                             changed[static_cast<std::size_t>(x)] > tried[static_cast<std::size_t>(x)])))
-          heap.emplace(len2(v, x), std::min(v, x), std::max(v, x));
+        {
+          const Item e{len2(v, x), std::min(v, x), std::max(v, x)};
+          if (all) {
+            first.push_back(e);
+          } else {
+            heap.push_back(e);
+            std::push_heap(heap.begin(), heap.end(), std::greater<Item>());
+          }
+        }
       }
     };
     for (auto v : verts) deferred[static_cast<std::size_t>(v)] = 0;
     for (auto v : verts) push_edges(v, true);
     for (auto v : verts) tried[static_cast<std::size_t>(v)] = start;
-    while (!heap.empty()) {
-      const auto [l2, x, y] = heap.top();
-      heap.pop();
+    std::sort(first.begin(), first.end());
+    std::size_t next = 0;
+    while (next < first.size() || !heap.empty()) {
+      Item e;
+      if (!heap.empty() && (next == first.size() || heap.front() < first[next])) {
+        std::pop_heap(heap.begin(), heap.end(), std::greater<Item>());
+        e = heap.back();
+        heap.pop_back();
+      } else {
+        e = first[next++];
+      }
+      const auto [l2, x, y] = e;
       if (dead[static_cast<std::size_t>(x)] || dead[static_cast<std::size_t>(y)] || !is_edge(x, y)) continue;
       // The higher index moves first (deterministic), then the other; only vertices of the cube move.
       std::int32_t from = y, to = x;
@@ -294,7 +321,8 @@ struct Decimator {
   void run() {
     const double w0 = wall();
     const std::uint64_t c0 = __rdtsc();
-    fidelity.setup(s, *in.ref, opt.h_im, opt.h_mi, opt.background);
+    std::vector<LabelledFace> faces = labelled_faces(s);  // freed once both setups have read it
+    fidelity.setup(s, faces, *in.ref, opt.h_im, opt.h_mi, opt.background);
     const std::uint64_t c1 = __rdtsc();
     leaves.setup(s, *in.tree);
     const std::uint64_t c2 = __rdtsc();
@@ -303,7 +331,8 @@ struct Decimator {
     std::int32_t block = std::min<std::int32_t>(opt.block_voxels, std::max(1, root_half / 2));
     // Outer-boundary cells must divide the region bounds (multiples of the block size in half voxels).
     const std::int32_t cell = std::min<std::int32_t>(8, block);
-    outer.build(s, root_level, cell);
+    outer.build(s, faces, root_level, cell);
+    faces = {};
     const std::uint64_t c3 = __rdtsc();
     std::uint64_t phase = 0;
     double pass_start = wall();

@@ -70,26 +70,18 @@ void OuterBoundary::for_cells(const State& s, const TriKey& t, F&& f) const {
         f(static_cast<std::size_t>(x) + static_cast<std::size_t>(per_axis_) * (static_cast<std::size_t>(y) + static_cast<std::size_t>(per_axis_) * static_cast<std::size_t>(z)));
 }
 
-void OuterBoundary::build(const State& s, int root_level, std::int32_t cell) {
+void OuterBoundary::build(const State& s, const std::vector<LabelledFace>& faces, int root_level, std::int32_t cell) {
   cell_ = cell;
   per_axis_ = std::max<std::int32_t>(1, ((std::int32_t(2) << root_level) + cell_) / cell_);
   const std::size_t ncells = static_cast<std::size_t>(per_axis_) * static_cast<std::size_t>(per_axis_) * static_cast<std::size_t>(per_axis_);
-  // The outer faces, each at its lowest vertex, by chunks of vertices in
-  // parallel, kept in vertex order (the lists are as a sequential build's).
-  std::vector<std::vector<TriKey>> found(star_chunks(s));
-  for_each_star(s, [&](std::size_t ch, std::int32_t v, const Star& st) {
-    for (const auto& f : st.faces)
-      if (f.l1 == kOutside && v < std::min(f.x, f.y)) found[ch].push_back(tri_key(v, f.x, f.y));
-  });
-  // Lists sized exactly (no doubling while they are filled).
+  // The outer faces in the order of their lowest vertex (the lists are as a
+  // sequential build's), in lists sized exactly (no doubling while filled).
   std::vector<std::int32_t> sizes(ncells, 0);
-  for (const auto& c : found)
-    for (const auto& t : c) for_cells(s, t, [&](std::size_t k) { sizes[k] += kRecord; });
+  for (const auto& f : faces)
+    if (f.l1 == kOutside) for_cells(s, f.t, [&](std::size_t k) { sizes[k] += kRecord; });
   cells_.init(sizes);
-  for (auto& c : found) {
-    for (const auto& t : c) insert(s, t);
-    c = {};
-  }
+  for (const auto& f : faces)
+    if (f.l1 == kOutside) insert(s, f.t);
 }
 
 // A face's box inside cell c, packed in 27 bits: per axis the box clamped

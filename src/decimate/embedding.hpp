@@ -20,7 +20,9 @@ enum class Tri : std::uint8_t { yes, no, unknown };  // unknown: it would read o
 class OuterBoundary {
  public:
   // `cell` in half voxels; it must divide the block regions' bounds.
-  void build(const State& s, int root_level, std::int32_t cell);
+  void build(const State& s, int root_level, std::int32_t cell) { build(s, labelled_faces(s), root_level, cell); }
+  // The same from the mesh's labelled faces (labelled_faces(s)).
+  void build(const State& s, const std::vector<LabelledFace>& faces, int root_level, std::int32_t cell);
   // Adds t; the cells it was added to are appended to `dirty` (if given).
   void insert(const State& s, const TriKey& t, std::vector<std::size_t>* dirty = nullptr);
   // Removes t's records (a face that stops being on the outer boundary), so

@@ -172,8 +172,8 @@ void FidelityWitnesses::add_refs(std::int32_t id) {
   }
 }
 
-void FidelityWitnesses::setup(const State& s, const detail::FidelityReference<3>& ref, double h_im, double h_mi,
-                              Label background) {
+void FidelityWitnesses::setup(const State& s, const std::vector<LabelledFace>& faces, const detail::FidelityReference<3>& ref,
+                              double h_im, double h_mi, Label background) {
   auto clock = [] { return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count(); };
   const double t_start = clock();
   static std::atomic<std::uint64_t> setups{0};
@@ -199,25 +199,12 @@ void FidelityWitnesses::setup(const State& s, const detail::FidelityReference<3>
     targets[m]->build(ref.faces, *mats[m].second, ref.grid.dims, ref.scale, &ref.grid, static_cast<Label>(mats[m].first), background);
   });
   const double t1 = clock();
-  // The boundary triangles of each material in the filled mesh, each once (at
-  // its lowest vertex), in vertex order: chunks of vertices in parallel,
-  // concatenated in chunk order.
+  // The boundary triangles of each material in the filled mesh, each once,
+  // sorted by key (the order of `faces`).
   std::map<std::int32_t, std::vector<TriKey>> tris;
-  {
-    std::vector<std::vector<std::pair<std::int32_t, TriKey>>> found(star_chunks(s));
-    for_each_star(s, [&](std::size_t ch, std::int32_t v, const Star& st) {
-      for (const auto& f : st.faces) {
-        if (f.l0 == f.l1 || v > std::min(f.x, f.y)) continue;
-        const TriKey k = tri_key(v, f.x, f.y);
-        for (std::int32_t l : {f.l0, f.l1})
-          if (is_material(l)) found[ch].emplace_back(l, k);
-      }
-    });
-    for (auto& c : found) {
-      for (const auto& [l, k] : c) tris[l].push_back(k);
-      c = {};
-    }
-  }
+  for (const auto& f : faces)
+    for (std::int32_t l : {f.l0, f.l1})
+      if (is_material(l)) tris[l].push_back(f.t);
   const double t2 = clock();
   entries_of_.init(s.pts.size());
   frozen_.assign(s.pts.size(), 0);

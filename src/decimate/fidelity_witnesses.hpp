@@ -39,7 +39,12 @@ struct MovedTriangle {
 
 class FidelityWitnesses {
  public:
-  void setup(const State& s, const detail::FidelityReference<3>& ref, double h_im, double h_mi, Label background);
+  void setup(const State& s, const detail::FidelityReference<3>& ref, double h_im, double h_mi, Label background) {
+    setup(s, labelled_faces(s), ref, h_im, h_mi, background);
+  }
+  // The same from the mesh's labelled faces (labelled_faces(s)).
+  void setup(const State& s, const std::vector<LabelledFace>& faces, const detail::FidelityReference<3>& ref, double h_im,
+             double h_mi, Label background);
   bool frozen(std::int32_t v) const { return frozen_[static_cast<std::size_t>(v)] != 0; }
 
   bool mesh_to_image_ok(const State& s, const std::vector<MovedTriangle>& moved) const;

@@ -154,6 +154,31 @@ void for_each_star(const State& s, F&& f) {
   });
 }
 
+// A face between two different labels (l1 = kOutside on the outer boundary).
+struct LabelledFace {
+  TriKey t;
+  std::int32_t l0, l1;
+};
+// Every such face once (at its lowest vertex), in the order of that vertex,
+// then of the face's key: one pass over the stars, shared by the setups of
+// the fidelity witnesses and the outer-boundary index.
+inline std::vector<LabelledFace> labelled_faces(const State& s) {
+  std::vector<std::vector<LabelledFace>> found(star_chunks(s));
+  for_each_star(s, [&](std::size_t ch, std::int32_t v, const Star& st) {
+    for (const auto& f : st.faces)
+      if (f.l0 != f.l1 && v < std::min(f.x, f.y)) found[ch].push_back({tri_key(v, f.x, f.y), f.l0, f.l1});
+  });
+  std::size_t n = 0;
+  for (const auto& c : found) n += c.size();
+  std::vector<LabelledFace> out;
+  out.reserve(n);
+  for (auto& c : found) {
+    out.insert(out.end(), c.begin(), c.end());
+    c = {};
+  }
+  return out;
+}
+
 // An axis-aligned box of the lattice: the region a block may read and edit.
 struct Region {
   L3 lo{}, hi{};  // half-open [lo, hi)
