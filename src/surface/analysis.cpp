@@ -240,8 +240,8 @@ const std::array<int, 256> kEulerContribution8 = [] {
 // The image inside the closed leaf against the coarse structure of the leaf:
 // the single manifold condition, each material connected with χ 1 (the coarse
 // cone is), and per label pair the same interface components and χ.
-bool leaf_conditions(const LinearTree<3>& t, std::size_t i, const RootedGrid<3>& g, const LabelSet& ls,
-                     const std::vector<Sector>& sectors, std::atomic<std::int64_t>& manifold,
+bool leaf_conditions(const LinearTree<3>& t, std::size_t i, const RootedGrid<3>& g, const octree::LabelPyramid<3>& pyramid,
+                     const LabelSet& ls, const std::vector<Sector>& sectors, std::atomic<std::int64_t>& manifold,
                      std::atomic<std::int64_t>& local_topology) {
   using detail::GroupedCell;
   const Point<3> A = t.anchor(i);
@@ -249,12 +249,25 @@ bool leaf_conditions(const LinearTree<3>& t, std::size_t i, const RootedGrid<3>&
   const std::int64_t n1 = s + 1;
   auto vid = [&](std::int32_t x, std::int32_t y, std::int32_t z) { return x + n1 * (y + n1 * static_cast<std::int64_t>(z)); };
   auto at = [&](std::int32_t x, std::int32_t y, std::int32_t z) { return g.at({A[0] + x, A[1] + y, A[2] + z}); };
+  // A uniform leaf's side against a uniform neighbouring cube of its size and
+  // label holds no image face: it is not scanned (most uniform leaves have no
+  // image face at all, and scanning their sides was most of their cost).
+  const std::int32_t root = std::int32_t(1) << t.root_level;
+  auto side_agrees = [&](int a, std::int32_t k) {
+    if (ls.n != 1) return false;
+    Point<3> q = A;
+    q[a] += k == 0 ? -s : s;
+    if (q[a] < 0 || q[a] + s > root) return false;
+    const LabelSet o = pyramid.query(q, t.levels[i]);
+    return o.n == 1 && o.a == ls.a;
+  };
   std::vector<std::array<std::int64_t, 4>> all;
   std::map<std::pair<Label, Label>, std::vector<std::array<std::int64_t, 4>>> image_pairs;
   for (int a = 0; a < 3; ++a) {
     const int b = (a + 1) % 3, c = (a + 2) % 3;
     for (std::int32_t k = 0; k <= s; ++k) {
       if (ls.n == 1 && k > 0 && k < s) continue;  // no interior boundary in a uniform leaf
+      if ((k == 0 || k == s) && side_agrees(a, k)) continue;
       for (std::int32_t v = 0; v < s; ++v)
         for (std::int32_t u = 0; u < s; ++u) {
           std::array<std::int32_t, 3> lo{}, hi{};
@@ -284,42 +297,66 @@ bool leaf_conditions(const LinearTree<3>& t, std::size_t i, const RootedGrid<3>&
   }
   // Each material of a two-material leaf: one component, χ = 1.
   if (ls.n == 2) {
+    // The leaf's voxels of label a, in a grid padded by one empty layer (no
+    // bounds tests below); the others are b.
+    const std::int32_t P = s + 2;
+    const std::int32_t PP = P * P;
+    std::vector<std::uint8_t> is_a(static_cast<std::size_t>(PP) * static_cast<std::size_t>(P), 0);
+    for (std::int32_t z = 0; z < s; ++z)
+      for (std::int32_t y = 0; y < s; ++y)
+        for (std::int32_t x = 0; x < s; ++x)
+          is_a[static_cast<std::size_t>(x + 1 + P * (y + 1) + PP * (z + 1))] = at(x, y, z) == ls.a;
+    std::int32_t nbr[26];
+    {
+      int m = 0;
+      for (int dz = -1; dz <= 1; ++dz)
+        for (int dy = -1; dy <= 1; ++dy)
+          for (int dx = -1; dx <= 1; ++dx)
+            if (dx || dy || dz) nbr[m++] = dx + P * dy + PP * dz;
+    }
+    std::vector<std::uint8_t> mask(is_a.size());
+    std::vector<std::int32_t> stack;
     for (Label L : {ls.a, ls.b}) {
-      std::vector<std::int32_t> id(static_cast<std::size_t>(s) * s * s, -1);
-      UF uf(id.size());
-      std::vector<std::array<std::int32_t, 3>> cells;
-      for (std::int32_t z = 0; z < s; ++z)
-        for (std::int32_t y = 0; y < s; ++y)
-          for (std::int32_t x = 0; x < s; ++x)
-            if (at(x, y, z) == L) id[static_cast<std::size_t>(x + s * (y + s * z))] = 1, cells.push_back({x, y, z});
-      for (const auto& c0 : cells) {
-        const int k0 = c0[0] + s * (c0[1] + s * c0[2]);
-        for (int dz = -1; dz <= 1; ++dz)
-          for (int dy = -1; dy <= 1; ++dy)
-            for (int dx = -1; dx <= 1; ++dx) {
-              const std::int32_t x = c0[0] + dx, y = c0[1] + dy, z = c0[2] + dz;
-              if (x < 0 || y < 0 || z < 0 || x >= s || y >= s || z >= s) continue;
-              const int k1 = x + s * (y + s * z);
-              if (id[static_cast<std::size_t>(k1)] >= 0) uf.unite(k0, k1);
+      // mask: 0 outside the leaf or not L, 1 L, 2 reached.
+      std::size_t count = 0;
+      std::int32_t first = -1;
+      std::fill(mask.begin(), mask.end(), std::uint8_t(0));
+      for (std::int32_t z = 1; z <= s; ++z)
+        for (std::int32_t y = 1; y <= s; ++y)
+          for (std::int32_t x = 1; x <= s; ++x) {
+            const std::int32_t k = x + P * y + PP * z;
+            if ((is_a[static_cast<std::size_t>(k)] != 0) == (L == ls.a)) {
+              mask[static_cast<std::size_t>(k)] = 1, ++count;
+              if (first < 0) first = k;
             }
-      }
-      const int root = uf.find(cells[0][0] + s * (cells[0][1] + s * cells[0][2]));
-      for (const auto& c0 : cells)
-        if (uf.find(c0[0] + s * (c0[1] + s * c0[2])) != root) {
-          ++local_topology;
-          return false;
+          }
+      // One 26-connected component: a flood fill from one voxel reaches all.
+      // (It replaced a union-find over every voxel's 26 neighbours, most of a
+      // large leaf's cost: liver, 28 M cycles per two-material leaf of 32.)
+      stack.assign(1, first);
+      mask[static_cast<std::size_t>(first)] = 2;
+      std::size_t reached = 1;
+      while (!stack.empty()) {
+        const std::int32_t k0 = stack.back();
+        stack.pop_back();
+        for (const std::int32_t d : nbr) {
+          auto& c = mask[static_cast<std::size_t>(k0 + d)];
+          if (c == 1) c = 2, ++reached, stack.push_back(k0 + d);
         }
-      // χ of the closed union from the 2x2x2 configuration at every lattice point.
+      }
+      if (reached != count) {
+        ++local_topology;
+        return false;
+      }
+      // χ of the closed union from the 2x2x2 configuration at every lattice
+      // point (x, y, z): the voxels x-1..x (padded x..x+1) along each axis.
       std::int64_t chi8 = 0;
       for (std::int32_t z = 0; z <= s; ++z)
         for (std::int32_t y = 0; y <= s; ++y)
           for (std::int32_t x = 0; x <= s; ++x) {
-            int config = 0;
-            for (int bit = 0; bit < 8; ++bit) {
-              const std::int32_t X = x - 1 + (bit & 1), Y = y - 1 + ((bit >> 1) & 1), Z = z - 1 + ((bit >> 2) & 1);
-              if (X < 0 || Y < 0 || Z < 0 || X >= s || Y >= s || Z >= s) continue;
-              if (id[static_cast<std::size_t>(X + s * (Y + s * Z))] >= 0) config |= 1 << bit;
-            }
+            const std::uint8_t* m = mask.data() + (x + P * y + PP * z);
+            const int config = (m[0] != 0) | (m[1] != 0) << 1 | (m[P] != 0) << 2 | (m[P + 1] != 0) << 3 | (m[PP] != 0) << 4 |
+                               (m[PP + 1] != 0) << 5 | (m[PP + P] != 0) << 6 | (m[PP + P + 1] != 0) << 7;
             chi8 += kEulerContribution8[config];
           }
       const std::int64_t chi = chi8 / 8;
@@ -565,7 +602,7 @@ std::vector<MinFace<3>> local_min_faces(const LinearTree<3>& t, std::size_t i) {
 }
 }  // namespace
 
-void analyse_leaves(const LinearTree<3>& t, const RootedGrid<3>& g, const std::vector<LabelSet>& ls,
+void analyse_leaves(const LinearTree<3>& t, const RootedGrid<3>& g, const octree::LabelPyramid<3>& pyramid, const std::vector<LabelSet>& ls,
                     const std::vector<std::uint32_t>& leaves, std::vector<char>& split, SplitReasons& reasons) {
   std::atomic<std::int64_t> r_mat{0}, r_man{0}, r_int{0}, r_edge{0}, r_face{0}, r_cyc{0};
   tbb::parallel_for(tbb::blocked_range<std::size_t>(0, leaves.size(), 16), [&](const auto& r) {
@@ -613,7 +650,7 @@ void analyse_leaves(const LinearTree<3>& t, const RootedGrid<3>& g, const std::v
         mark(split, static_cast<std::int64_t>(i));
         continue;
       }
-      if (!leaf_conditions(t, i, g, ls[i], sectors, r_man, r_int)) mark(split, static_cast<std::int64_t>(i));
+      if (!leaf_conditions(t, i, g, pyramid, ls[i], sectors, r_man, r_int)) mark(split, static_cast<std::int64_t>(i));
     }
   });
   reasons.materials += r_mat, reasons.manifold += r_man, reasons.interface_disk += r_int;
@@ -681,7 +718,7 @@ Analysis analyse(const LinearTree<3>& t, const RootedGrid<3>& g, const octree::L
         mark(an.split, static_cast<std::int64_t>(i));
         continue;
       }
-      if (!leaf_conditions(t, i, g, an.leaf_labels[i], sectors, r_man, r_int)) mark(an.split, static_cast<std::int64_t>(i));
+      if (!leaf_conditions(t, i, g, pyramid, an.leaf_labels[i], sectors, r_man, r_int)) mark(an.split, static_cast<std::int64_t>(i));
     }
   });
   an.reasons = {r_mat, r_man, r_int, r_edge, r_face, r_cyc};

@@ -103,7 +103,8 @@ Analysis analyse(const LinearTree<3>& tree, const RootedGrid<3>& grid, const oct
 // Incremental analysis: the conditions of the listed leaves only, computed from
 // probes around each leaf (no global skeleton). Leaves to split are marked in
 // `split` (a failing shared face marks the leaves as small as it on both sides).
-void analyse_leaves(const LinearTree<3>& tree, const RootedGrid<3>& grid, const std::vector<LabelSet>& labels,
+void analyse_leaves(const LinearTree<3>& tree, const RootedGrid<3>& grid, const octree::LabelPyramid<3>& pyramid,
+                    const std::vector<LabelSet>& labels,
                     const std::vector<std::uint32_t>& leaves, std::vector<char>& split, SplitReasons& reasons);
 
 // The surface sectors of leaf i: for each of its faces' minimal faces, the fan

@@ -277,7 +277,7 @@ Refined refine(const IsoGrid<3>& grid, const RefineOptions& opt) {
     const auto ls = labels_of(rf.tree, pyramid);
     std::vector<char> split(rf.tree.size(), 0);
     SplitReasons r;
-    analyse_leaves(rf.tree, rf.rooted, ls, active, split, r);
+    analyse_leaves(rf.tree, rf.rooted, pyramid, ls, active, split, r);
     t_analysis += now() - t;
     auto& acc = rf.stats.reasons;
     acc.materials += r.materials, acc.manifold += r.manifold, acc.interface_disk += r.interface_disk;
