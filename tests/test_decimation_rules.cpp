@@ -1295,6 +1295,86 @@ TEST(Embedding, OuterBoundaryEraseDropsAFaceThatLeftTheBoundary) {
   EXPECT_EQ(ob.bytes(), bytes);
 }
 
+namespace {
+// The outer faces of the alive tetrahedra (one tetrahedron each), sorted.
+std::vector<TriKey> true_outer_faces(const State& s) {
+  std::vector<TriKey> out;
+  for (const auto& [k, l] : face_labels(s))
+    if (l.size() == 2 && l[1] == kOutside) out.push_back(tri_key(k[0], k[1], k[2]));
+  std::sort(out.begin(), out.end());
+  return out;
+}
+
+// The collapse a -> b as decimate.cpp commits it (the index is updated first).
+void commit_collapse(State& s, OuterBoundary& ob, const Star& sa, std::int32_t b) {
+  const Region all;
+  ob.update_for_collapse(s, sa, b, all, nullptr);
+  const std::int32_t a = sa.v;
+  for (auto t : sa.tets) {
+    auto& c = s.tets[static_cast<std::size_t>(t)];
+    if (s.has(t, b)) {
+      s.alive[static_cast<std::size_t>(t)] = 0;
+      for (auto v : c)
+        if (v != a) s.inc.remove(static_cast<std::size_t>(v), t);
+      continue;
+    }
+    for (auto& v : c)
+      if (v == a) v = b;
+    s.inc.add(static_cast<std::size_t>(b), t);
+  }
+  s.inc.clear(static_cast<std::size_t>(a));
+}
+}  // namespace
+
+TEST(Embedding, OuterBoundaryIndexStaysExactThroughCollapses) {
+  // Collapses of boundary vertices that pass the link condition, on a block
+  // of Kuhn cubes with tetrahedra left out (a ragged outer boundary with
+  // tunnels and overhangs): after each, the index lists exactly the outer
+  // faces. Among them are collapses where an inner face (a, x, y) of a dying
+  // tetrahedron abxy leaves its outer face (b, x, y) on the boundary (held by
+  // the tetrahedron that was axyw), and ones where (b, x, y) flips.
+  for (int seed = 0; seed < 4; ++seed) {
+    auto s = freudenthal(4, [&](int i, int j, int k, int p) {
+      const int h = (i * 7 + j * 13 + k * 29 + p * 5 + seed * 11) % 9;
+      return h == 0 ? -1 : 1;
+    });
+    OuterBoundary ob;
+    ob.build(*s, 2, 8);
+    ASSERT_EQ(ob.records(), true_outer_faces(*s)) << "seed " << seed;
+    std::vector<char> dead(s->pts.size(), 0);
+    LinkScratch ls;
+    int collapses = 0, flips = 0, kept = 0;
+    for (std::int32_t a = 0; a < static_cast<std::int32_t>(s->pts.size()); ++a) {
+      const Star sa = star_of(*s, a);
+      if (sa.tets.empty()) continue;
+      const bool outer = std::any_of(sa.faces.begin(), sa.faces.end(), [](const Face& f) { return f.l1 == kOutside; });
+      if (!outer) continue;
+      std::vector<std::int32_t> nb;
+      for (const auto& f : sa.faces) nb.push_back(f.x), nb.push_back(f.y);
+      sort_unique(nb);
+      for (auto b : nb) {
+        if (dead[static_cast<std::size_t>(b)]) continue;
+        const Star sb = star_of(*s, b);
+        if (!tet_link_ok(*s, sa, sb, ls)) continue;
+        for (const auto& f : sa.faces)
+          if (f.l1 != kOutside)
+            for (auto t : sa.tets)
+              if (s->has(t, b) && s->has(t, f.x) && s->has(t, f.y) && f.x != b && f.y != b) ++kept;
+        for (const auto& f : sa.faces)
+          if (f.l1 == kOutside && f.x != b && f.y != b && s->has(f.t0, b)) ++flips;
+        commit_collapse(*s, ob, sa, b);
+        dead[static_cast<std::size_t>(a)] = 1;
+        ++collapses;
+        ASSERT_EQ(ob.records(), true_outer_faces(*s)) << "seed " << seed << ", collapse " << a << " -> " << b;
+        break;
+      }
+    }
+    EXPECT_GT(collapses, 20) << "seed " << seed;
+    EXPECT_GT(kept, 0) << "seed " << seed;
+    EXPECT_GT(flips, 0) << "seed " << seed;
+  }
+}
+
 TEST(Decimation, LabelledFacesListsEachFaceBetweenLabelsOnceInKeyOrder) {
   auto s = clash_state(true);
   s->lab[1] = 2;  // T2 another material

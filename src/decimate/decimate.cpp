@@ -171,21 +171,7 @@ struct Decimator {
       w.lap(9);
     }
     // Commit.
-    if (on_outer) {
-      // Off the outer boundary now: a's outer faces, and the outer face
-      // opposite a of each dying tetrahedron.
-      for (const auto& f : w.a.faces)
-        if (f.l1 == kOutside) outer.erase(s, tri_key(a, f.x, f.y));
-      for (auto t : w.a.tets)
-        if (s.has(t, b)) {
-          const auto& c = s.tets[static_cast<std::size_t>(t)];
-          const auto [x, y] = off_edge(c, a, b);
-          const TriKey o = tri_key(b, x, y);
-          if (outer.is_outer(s, o, r) == Tri::yes) outer.erase(s, o);
-        }
-      for (const auto& f : w.a.faces)
-        if (f.l1 == kOutside && f.x != b && f.y != b) outer.insert(s, tri_key(b, f.x, f.y), &w.dirty);
-    }
+    if (on_outer) outer.update_for_collapse(s, w.a, b, r, &w.dirty);
     for (auto t : w.a.tets) {
       auto& c = s.tets[static_cast<std::size_t>(t)];
       if (s.has(t, b)) {

@@ -121,6 +121,29 @@ void OuterBoundary::erase(const State& s, const TriKey& t) {
   });
 }
 
+void OuterBoundary::update_for_collapse(const State& s, const Star& sa, std::int32_t b, const Region& r,
+                                        std::vector<std::size_t>* dirty) {
+  const std::int32_t a = sa.v;
+  for (const auto& f : sa.faces) {
+    if (f.l1 != kOutside) continue;
+    erase(s, tri_key(a, f.x, f.y));
+    if (f.x == b || f.y == b) continue;
+    const TriKey n = tri_key(b, f.x, f.y);
+    if (s.has(f.t0, b) && is_outer(s, n, r) == Tri::yes)
+      erase(s, n);
+    else
+      insert(s, n, dirty);
+  }
+}
+
+std::vector<TriKey> OuterBoundary::records() const {
+  std::vector<TriKey> out;
+  for (std::size_t c = 0; c < cells_.keys(); ++c)
+    for (const std::int32_t* it = cells_.begin(c); it + kRecord <= cells_.end(c); it += kRecord) out.push_back({it[0], it[1], it[2]});
+  sort_unique(out);
+  return out;
+}
+
 void OuterBoundary::compact(const State& s, std::vector<std::size_t>& cells) {
   sort_unique(cells);
   const Region all;

@@ -29,6 +29,16 @@ class OuterBoundary {
   // that clash does not test stale faces: left in place they were two thirds
   // of the faces whose boxes met a new triangle's.
   void erase(const State& s, const TriKey& t);
+  // Keeps the index exact through the collapse a -> b (`sa`: a's star), called
+  // before the mesh changes. Only a's outer faces (a, x, y) change the outer
+  // boundary: (a, x, y) goes; (b, x, y) comes, unless the tetrahedron holding
+  // (a, x, y) also holds b and dies: then (b, x, y) flips (an outer face of
+  // that tetrahedron goes, an inner one comes out). An inner face of a changes
+  // nothing (its two tetrahedra trade places around (b, x, y); the link
+  // condition excludes gluing).
+  void update_for_collapse(const State& s, const Star& sa, std::int32_t b, const Region& r, std::vector<std::size_t>* dirty);
+  // The faces listed (each once, sorted; for tests).
+  std::vector<TriKey> records() const;
   // Drops the faces no longer on the outer boundary from `cells` (between
   // parallel phases: no other edits at the same time).
   void compact(const State& s, std::vector<std::size_t>& cells);
