@@ -1309,20 +1309,7 @@ std::vector<TriKey> true_outer_faces(const State& s) {
 void commit_collapse(State& s, OuterBoundary& ob, const Star& sa, std::int32_t b) {
   const Region all;
   ob.update_for_collapse(s, sa, b, all, nullptr);
-  const std::int32_t a = sa.v;
-  for (auto t : sa.tets) {
-    auto& c = s.tets[static_cast<std::size_t>(t)];
-    if (s.has(t, b)) {
-      s.alive[static_cast<std::size_t>(t)] = 0;
-      for (auto v : c)
-        if (v != a) s.inc.remove(static_cast<std::size_t>(v), t);
-      continue;
-    }
-    for (auto& v : c)
-      if (v == a) v = b;
-    s.inc.add(static_cast<std::size_t>(b), t);
-  }
-  s.inc.clear(static_cast<std::size_t>(a));
+  apply_collapse(s, sa, b);
 }
 }  // namespace
 

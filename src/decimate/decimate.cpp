@@ -172,19 +172,7 @@ struct Decimator {
     }
     // Commit.
     if (on_outer) outer.update_for_collapse(s, w.a, b, r, &w.dirty);
-    for (auto t : w.a.tets) {
-      auto& c = s.tets[static_cast<std::size_t>(t)];
-      if (s.has(t, b)) {
-        s.alive[static_cast<std::size_t>(t)] = 0;
-        for (auto v : c)
-          if (v != a) s.inc.remove(static_cast<std::size_t>(v), t);
-        continue;
-      }
-      for (auto& v : c)
-        if (v == a) v = b;
-      s.inc.add(static_cast<std::size_t>(b), t);
-    }
-    s.inc.clear(static_cast<std::size_t>(a));
+    apply_collapse(s, w.a, b);
     if (boundary) {
       fidelity.commit(w.updates);
       leaves.assign(b, w.leaves);

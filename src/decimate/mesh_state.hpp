@@ -136,6 +136,26 @@ struct Star {
   void build_faces(const State& s, FaceScratch& scratch) { faces_of(s, v, tets, faces, scratch); }
 };
 
+// The half-edge collapse a -> b on the mesh (sa: a's star): a's tetrahedra
+// holding b die, the others take b for a. (The indexes over the mesh, e.g.
+// the outer boundary's, are updated by their owners before this.)
+inline void apply_collapse(State& s, const Star& sa, std::int32_t b) {
+  const std::int32_t a = sa.v;
+  for (auto t : sa.tets) {
+    auto& c = s.tets[static_cast<std::size_t>(t)];
+    if (s.has(t, b)) {
+      s.alive[static_cast<std::size_t>(t)] = 0;
+      for (auto v : c)
+        if (v != a) s.inc.remove(static_cast<std::size_t>(v), t);
+      continue;
+    }
+    for (auto& v : c)
+      if (v == a) v = b;
+    s.inc.add(static_cast<std::size_t>(b), t);
+  }
+  s.inc.clear(static_cast<std::size_t>(a));
+}
+
 // Calls f(chunk, v, star of v) for every vertex: chunks of kStarChunk
 // consecutive vertices in parallel, each in vertex order, so per-chunk results
 // concatenated in chunk order come out in vertex order (as a sequential loop's).
