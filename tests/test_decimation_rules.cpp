@@ -1252,9 +1252,9 @@ TEST(Embedding, OuterBoundaryInsertAddsFacesAndDeadFacesStopCounting) {
   s->alive.push_back(1);
   for (auto v : t2) s->inc.add(static_cast<std::size_t>(v), 1);
   EXPECT_EQ(ob.clash(*s, tri_key(8, 9, 10), -1, all), Tri::no);  // not indexed yet
-  std::vector<std::size_t> dirty;
-  for (const auto& t : {tri_key(4, 5, 6), tri_key(4, 5, 7), tri_key(4, 6, 7), tri_key(5, 6, 7)}) ob.insert(*s, t, &dirty);
-  EXPECT_FALSE(dirty.empty());
+  std::vector<std::size_t> cells;
+  for (const auto& t : {tri_key(4, 5, 6), tri_key(4, 5, 7), tri_key(4, 6, 7), tri_key(5, 6, 7)}) ob.insert(*s, t, &cells);
+  EXPECT_FALSE(cells.empty());
   EXPECT_EQ(ob.clash(*s, tri_key(8, 9, 10), -1, all), Tri::yes);
   // A triangle inside one cell (of 8 half voxels) is added to that cell
   // only; one spanning two cells along z (z 6..14) to both.
@@ -1266,10 +1266,8 @@ TEST(Embedding, OuterBoundaryInsertAddsFacesAndDeadFacesStopCounting) {
     ASSERT_EQ(two.size(), 2u);
     EXPECT_NE(two[0], two[1]);
   }
-  // T2 dies: its faces are skipped (lazily), before and after compacting.
+  // T2 dies behind the index's back: its listed faces are skipped.
   s->alive[1] = 0;
-  EXPECT_EQ(ob.clash(*s, tri_key(8, 9, 10), -1, all), Tri::no);
-  ob.compact(*s, dirty);
   EXPECT_EQ(ob.clash(*s, tri_key(8, 9, 10), -1, all), Tri::no);
 }
 
@@ -1308,7 +1306,7 @@ std::vector<TriKey> true_outer_faces(const State& s) {
 // The collapse a -> b as decimate.cpp commits it (the index is updated first).
 void commit_collapse(State& s, OuterBoundary& ob, const Star& sa, std::int32_t b) {
   const Region all;
-  ob.update_for_collapse(s, sa, b, all, nullptr);
+  ob.update_for_collapse(s, sa, b, all);
   apply_collapse(s, sa, b);
 }
 }  // namespace

@@ -56,7 +56,6 @@ struct Worker {
   std::vector<Item> first, heap;
   std::vector<std::uint32_t> mark;  // per vertex, == epoch when seen (edges_of)
   std::uint32_t epoch = 0;
-  std::vector<std::size_t> dirty;  // outer-boundary cells edited in the current phase
   std::array<std::int64_t, kOutcomes> count{};
   std::array<std::uint64_t, kOutcomes> cycles{};
   // Cycles per step of the attempts that got that far (HORD_PROFILE).
@@ -171,7 +170,7 @@ struct Decimator {
       w.lap(9);
     }
     // Commit.
-    if (on_outer) outer.update_for_collapse(s, w.a, b, r, &w.dirty);
+    if (on_outer) outer.update_for_collapse(s, w.a, b, r);
     apply_collapse(s, w.a, b);
     if (boundary) {
       fidelity.commit(w.updates);
@@ -355,9 +354,6 @@ struct Decimator {
               process_block(workers.local(), bucket[id], cube, region, phase);
             }, tbb::simple_partitioner());
             accepted += total(kAccepted) - before;
-            std::vector<std::size_t> dirty;
-            for (auto& x : workers) dirty.insert(dirty.end(), x.dirty.begin(), x.dirty.end()), x.dirty.clear();
-            outer.compact(s, dirty);
           }
           if (opt.progress)
             opt.progress(std::min(0.99, static_cast<double>(total(kAccepted)) / static_cast<double>(s.pts.size() + 1)));

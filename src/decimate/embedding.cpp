@@ -99,12 +99,12 @@ std::int32_t OuterBoundary::pack_box(const L3& lo, const L3& hi, std::size_t c) 
   return static_cast<std::int32_t>(bits);
 }
 
-void OuterBoundary::insert(const State& s, const TriKey& t, std::vector<std::size_t>* dirty) {
+void OuterBoundary::insert(const State& s, const TriKey& t, std::vector<std::size_t>* cells) {
   L3 lo, hi;
   box_of(s, t, lo, hi);
   for_cells(s, t, [&](std::size_t c) {
     for (auto x : {t.a, t.b, t.c, pack_box(lo, hi, c)}) cells_.add(c, x);
-    if (dirty) dirty->push_back(c);
+    if (cells) cells->push_back(c);
   });
 }
 
@@ -121,8 +121,7 @@ void OuterBoundary::erase(const State& s, const TriKey& t) {
   });
 }
 
-void OuterBoundary::update_for_collapse(const State& s, const Star& sa, std::int32_t b, const Region& r,
-                                        std::vector<std::size_t>* dirty) {
+void OuterBoundary::update_for_collapse(const State& s, const Star& sa, std::int32_t b, const Region& r) {
   const std::int32_t a = sa.v;
   for (const auto& f : sa.faces) {
     if (f.l1 != kOutside) continue;
@@ -132,7 +131,7 @@ void OuterBoundary::update_for_collapse(const State& s, const Star& sa, std::int
     if (s.has(f.t0, b) && is_outer(s, n, r) == Tri::yes)
       erase(s, n);
     else
-      insert(s, n, dirty);
+      insert(s, n);
   }
 }
 
@@ -142,26 +141,6 @@ std::vector<TriKey> OuterBoundary::records() const {
     for (const std::int32_t* it = cells_.begin(c); it + kRecord <= cells_.end(c); it += kRecord) out.push_back({it[0], it[1], it[2]});
   sort_unique(out);
   return out;
-}
-
-void OuterBoundary::compact(const State& s, std::vector<std::size_t>& cells) {
-  sort_unique(cells);
-  const Region all;
-  tbb::parallel_for(std::size_t(0), cells.size(), [&](std::size_t i) {
-    const std::size_t c = cells[i];
-    std::vector<std::array<std::int32_t, kRecord>> keep;
-    for (const std::int32_t* it = cells_.begin(c); it + kRecord <= cells_.end(c); it += kRecord) {
-      std::array<std::int32_t, kRecord> rec;
-      std::copy(it, it + kRecord, rec.begin());
-      const TriKey t{it[0], it[1], it[2]};
-      if (std::find_if(keep.begin(), keep.end(), [&](const auto& k) { return k[0] == t.a && k[1] == t.b && k[2] == t.c; }) == keep.end() &&
-          is_outer(s, t, all) == Tri::yes)
-        keep.push_back(rec);
-    }
-    cells_.clear(c);
-    for (const auto& rec : keep)
-      for (auto x : rec) cells_.add(c, x);
-  });
 }
 
 Tri OuterBoundary::is_outer(const State& s, const TriKey& t, const Region& r) const {
@@ -231,7 +210,8 @@ Tri OuterBoundary::clash(const State& s, const TriKey& t, std::int32_t dying, co
         meet = geom::triangles_intersect({P(t.a), P(t.b), P(t.c)}, {P(o.a), P(o.b), P(o.c)});
       }
       if (!meet) continue;
-      // Only then: is o still on the outer boundary (lists hold stale faces)?
+      // Only then: is o still on the outer boundary (a face can be stale if the
+      // mesh was edited without update_for_collapse, as tests do)?
       const Tri live = is_outer(s, o, r);
       if (live == Tri::yes) {
         out = Tri::yes;

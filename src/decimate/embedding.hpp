@@ -14,17 +14,18 @@ namespace hord::decimate {
 enum class Tri : std::uint8_t { yes, no, unknown };  // unknown: it would read outside the region
 
 // The outer boundary as a spatial index: a uniform grid of cells, each listing
-// the faces (vertex triples) overlapping it; faces are removed lazily (a
-// listed face that is no longer on the outer boundary is skipped). Cells are
-// aligned with block regions, so blocks edit disjoint cells.
+// the faces (vertex triples) overlapping it, kept exact through collapses
+// (update_for_collapse); a listed face that is no longer on the outer
+// boundary (edited by hand, as tests do) is skipped. Cells are aligned with
+// block regions, so blocks edit disjoint cells.
 class OuterBoundary {
  public:
   // `cell` in half voxels; it must divide the block regions' bounds.
   void build(const State& s, int root_level, std::int32_t cell) { build(s, labelled_faces(s), root_level, cell); }
   // The same from the mesh's labelled faces (labelled_faces(s)).
   void build(const State& s, const std::vector<LabelledFace>& faces, int root_level, std::int32_t cell);
-  // Adds t; the cells it was added to are appended to `dirty` (if given).
-  void insert(const State& s, const TriKey& t, std::vector<std::size_t>* dirty = nullptr);
+  // Adds t; the cells it was added to are appended to `cells` (if given).
+  void insert(const State& s, const TriKey& t, std::vector<std::size_t>* cells = nullptr);
   // Removes t's records (a face that stops being on the outer boundary), so
   // that clash does not test stale faces: left in place they were two thirds
   // of the faces whose boxes met a new triangle's.
@@ -36,12 +37,9 @@ class OuterBoundary {
   // that tetrahedron goes, an inner one comes out). An inner face of a changes
   // nothing (its two tetrahedra trade places around (b, x, y); the link
   // condition excludes gluing).
-  void update_for_collapse(const State& s, const Star& sa, std::int32_t b, const Region& r, std::vector<std::size_t>* dirty);
+  void update_for_collapse(const State& s, const Star& sa, std::int32_t b, const Region& r);
   // The faces listed (each once, sorted; for tests).
   std::vector<TriKey> records() const;
-  // Drops the faces no longer on the outer boundary from `cells` (between
-  // parallel phases: no other edits at the same time).
-  void compact(const State& s, std::vector<std::size_t>& cells);
   // Is t still a face of exactly one alive tetrahedron? (Reads the star of
   // one of its vertices that lies in the region, else unknown.)
   Tri is_outer(const State& s, const TriKey& t, const Region& r) const;
