@@ -959,10 +959,10 @@ TEST(LinkConditions, BoundaryLinksAgreeWithTheirDefinitionOnADecimatedMesh) {
   // across both its faces off ab; on a junction curve, no common curve
   // neighbour. (This also checks the header's claim that with two materials
   // one surface condition covers the three complexes.)
-  // One-voxel random labels on 10^3, decimated: among the collapses refused
+  // One-voxel random labels on 14^3, decimated: among the collapses refused
   // here some are refused by the pair interfaces alone, some by the regions
   // alone (so dropping either clause would show).
-  auto f = fill_image(blocky_random_image(8, 10, 1), 1.0, true);
+  auto f = fill_image(blocky_random_image(8, 14, 1), 1.0, true);
   const State& s = *f->s;
   const auto faces = face_labels(s);
   std::map<Key2, Complex> pair_c;
@@ -1044,7 +1044,7 @@ TEST(LinkConditions, BoundaryLinksAgreeWithTheirDefinitionOnADecimatedMesh) {
       rejected += !want;
     }
   }
-  EXPECT_GT(checked, 3000);
+  EXPECT_GT(checked, 1500);
   EXPECT_GT(rejected, 20);
   EXPECT_GT(sole["pair interfaces"], 0);
   EXPECT_GT(sole["regions"], 0);

@@ -4,8 +4,13 @@
 #include <tbb/global_control.h>
 
 #include <cmath>
+#include <limits>
+#include <map>
 #include <random>
 
+#include "fill/fill.hpp"
+#include "hord/iso_grid.hpp"
+#include "surface/refine.hpp"
 #include "geometry/predicates.hpp"
 #include "hord/mesher.hpp"
 #include "hord/phantom.hpp"
@@ -93,6 +98,142 @@ TEST(FillStencils, EveryTetrahedronHasDihedralsAtLeast35Degrees) {
   if (geom::orient3d(bad[0], bad[1], bad[2], bad[3]) < 0) std::swap(bad[2], bad[3]);
   EXPECT_FALSE(dihedrals_at_least(bad, 2, 3, &dummy));
   // 19.47° = arccos(sqrt(8/9)) still holds for every stencil tet above, a fortiori.
+}
+
+TEST(FillStencils, PlainFacesAndCornerConesKeep35Degrees) {
+  // The economies' tetrahedra in a leaf [0,4]^3: the centre (2,2,2) coned over
+  // a plain side split by its lowest corner's diagonal, or over four plain
+  // quarter faces (the neighbour across is smaller) each split so; and a corner
+  // apex ((0,0,0) or (4,4,4)) coned over a far side drawn any way cone_apex
+  // allows: plain, four plain quarters, or one fan over any subset of side
+  // midpoints. Every one keeps the stencil bound.
+  int tets = 0, at_bound = 0;
+  auto check = [&](std::array<I3, 4> t) {
+    if (geom::orient3d(t[0], t[1], t[2], t[3]) < 0) std::swap(t[2], t[3]);
+    ASSERT_GT(geom::orient3d(t[0], t[1], t[2], t[3]), 0);
+    ASSERT_TRUE(dihedrals_at_least(t, 2, 3, &at_bound));
+    ++tets;
+  };
+  for (int axis = 0; axis < 3; ++axis)
+    for (int side = 0; side < 2; ++side) {
+      const int b = (axis + 1) % 3, c = (axis + 2) % 3;
+      auto P = [&](int u, int v) {
+        I3 p{};
+        p[static_cast<std::size_t>(axis)] = side * 4;
+        p[static_cast<std::size_t>(b)] = u;
+        p[static_cast<std::size_t>(c)] = v;
+        return p;
+      };
+      const I3 centre{2, 2, 2}, corner = side ? I3{0, 0, 0} : I3{4, 4, 4};  // the corner apex off this side
+      for (const I3& apex : {centre, corner}) {
+        auto split = [&](int u0, int v0, int w) {  // square [u0,u0+w]x[v0,v0+w], diagonal from its lowest corner
+          check({apex, P(u0, v0), P(u0 + w, v0), P(u0 + w, v0 + w)});
+          check({apex, P(u0, v0), P(u0 + w, v0 + w), P(u0, v0 + w)});
+        };
+        split(0, 0, 4);
+        for (int q = 0; q < 4; ++q) split((q & 1) * 2, (q >> 1) * 2, 2);
+        if (apex == centre) continue;  // the centre's fans: the test above
+        const int cs[4][2] = {{0, 0}, {4, 0}, {4, 4}, {0, 4}};
+        for (int mids = 0; mids < 16; ++mids) {
+          std::vector<I3> ring;
+          for (int k = 0; k < 4; ++k) {
+            const int nx = (k + 1) % 4;
+            ring.push_back(P(cs[k][0], cs[k][1]));
+            if ((mids >> k) & 1) ring.push_back(P((cs[k][0] + cs[nx][0]) / 2, (cs[k][1] + cs[nx][1]) / 2));
+          }
+          for (std::size_t k = 0; k < ring.size(); ++k) check({apex, P(2, 2), ring[k], ring[(k + 1) % ring.size()]});
+        }
+      }
+    }
+  EXPECT_EQ(tets, 6 * (10 + 10 + 96));
+  // And why a quarter face on a far side must be plain: the corner's cone over
+  // a quarter fan breaks the bound.
+  int dummy = 0;
+  std::array<I3, 4> bad{I3{0, 0, 0}, I3{4, 3, 3}, I3{4, 4, 4}, I3{4, 2, 4}};  // 30.96°
+  if (geom::orient3d(bad[0], bad[1], bad[2], bad[3]) < 0) std::swap(bad[2], bad[3]);
+  EXPECT_FALSE(dihedrals_at_least(bad, 2, 3, &dummy));
+}
+
+TEST(FillRules, ConeApex) {
+  using fill::Apex;
+  using fill::SideFace;
+  auto six = [](SideFace lo, SideFace hi) { return std::vector<SideFace>{lo, lo, lo, hi, hi, hi}; };
+  const SideFace plain_lo{false, true, true}, plain_hi{true, true, true};
+  EXPECT_EQ(fill::cone_apex(six(plain_lo, plain_hi), true), Apex::lowest_corner);   // the Kuhn cube
+  EXPECT_EQ(fill::cone_apex(six(plain_lo, plain_hi), false), Apex::centre);         // two materials keep the centre
+  EXPECT_EQ(fill::cone_apex(six(plain_lo, {true, true, false}), true), Apex::lowest_corner);  // fans on the far sides
+  EXPECT_EQ(fill::cone_apex(six({false, true, false}, plain_hi), true), Apex::highest_corner);  // a fan at the lowest corner
+  EXPECT_EQ(fill::cone_apex(six({false, true, false}, {true, true, false}), true), Apex::centre);
+  // Quarter faces: plain ones may be far sides, never sides through the apex.
+  std::vector<SideFace> q{plain_lo, plain_lo, plain_lo, plain_hi, plain_hi};
+  for (int k = 0; k < 4; ++k) q.push_back({true, false, true});
+  EXPECT_EQ(fill::cone_apex(q, true), Apex::lowest_corner);
+  q.back().plain = false;  // one quarter fan on a far side: too flat from the corner
+  EXPECT_EQ(fill::cone_apex(q, true), Apex::centre);
+  std::vector<SideFace> low_quarters{plain_lo, plain_lo, plain_hi, plain_hi, plain_hi};
+  for (int k = 0; k < 4; ++k) low_quarters.push_back({false, false, true});
+  EXPECT_EQ(fill::cone_apex(low_quarters, true), Apex::highest_corner);
+}
+
+TEST(Fill, EveryLeafsTetrahedraTileItsCube) {
+  // On real trees (phantoms at several bounds), each leaf's tetrahedra, with
+  // the background kept, fill exactly its cube: positive volumes that sum to
+  // the cube's, and a boundary (the faces used once) on the cube's surface
+  // whose area is the cube's. With the mesh-wide conformity that `hord check`
+  // asserts, the fill is a triangulation of the root.
+  std::int64_t corner_cones = 0, centres = 0;
+  for (const char* name : {"ball", "voronoi", "pinches", "cavity"}) {
+    auto im = make_phantom(name, 24);
+    const IsoGrid<3> iso = make_iso_grid(std::get<Image3>(im.value()));
+    for (double h : {0.0, 1.0}) {
+      surface::RefineOptions ro;
+      ro.h_im = ro.h_mi = h;
+      const auto rf = surface::refine(iso, ro);
+      std::vector<fill::LeafTet> tets;
+      for (std::size_t i = 0; i < rf.tree.size(); ++i) {
+        tets.clear();
+        fill::leaf_tets(rf.tree, rf.analysis, i, 0, true, std::numeric_limits<double>::infinity(), tets);
+        const auto a = rf.tree.anchor(i);
+        const std::int64_t side = 2 * rf.tree.leaf_size(i);
+        const I3 lo{2 * a[0], 2 * a[1], 2 * a[2]};
+        bool centre = false;
+        i128 volume6 = 0;
+        std::map<std::array<I3, 3>, int> faces;
+        for (const auto& t : tets) {
+          std::array<I3, 4> v;
+          for (int k = 0; k < 4; ++k) v[k] = {t.v[k][0], t.v[k][1], t.v[k][2]};
+          for (const auto& p : v) centre |= p == I3{lo[0] + side / 2, lo[1] + side / 2, lo[2] + side / 2};
+          const i128 o = geom::orient3d_value(v[0], v[1], v[2], v[3]);
+          ASSERT_NE(o, 0) << name << " leaf " << i;
+          volume6 += o < 0 ? -o : o;
+          for (int skip = 0; skip < 4; ++skip) {
+            std::array<I3, 3> f;
+            int m = 0;
+            for (int k = 0; k < 4; ++k)
+              if (k != skip) f[static_cast<std::size_t>(m++)] = v[static_cast<std::size_t>(k)];
+            std::sort(f.begin(), f.end());
+            ++faces[f];
+          }
+        }
+        ASSERT_EQ(volume6, i128(6) * side * side * side) << name << " leaf " << i;
+        i128 area2 = 0;  // twice the boundary's area, via |cross| along the face's axis
+        for (const auto& [f, k] : faces) {
+          ASSERT_LE(k, 2) << name << " leaf " << i;
+          if (k == 2) continue;
+          int axis = -1;
+          for (int d = 0; d < 3; ++d)
+            if (f[0][d] == f[1][d] && f[1][d] == f[2][d] && (f[0][d] == lo[d] || f[0][d] == lo[d] + side)) axis = d;
+          ASSERT_GE(axis, 0) << name << " leaf " << i << ": an unmatched face inside the cube";
+          const I3 n = cross(sub(f[1], f[0]), sub(f[2], f[0]));
+          area2 += n[static_cast<std::size_t>(axis)] < 0 ? -n[static_cast<std::size_t>(axis)] : n[static_cast<std::size_t>(axis)];
+        }
+        ASSERT_EQ(area2, i128(2) * 6 * side * side) << name << " leaf " << i;
+        (centre ? centres : corner_cones) += 1;
+      }
+    }
+  }
+  EXPECT_GT(corner_cones, 0);  // both kinds occur
+  EXPECT_GT(centres, 0);
 }
 
 namespace {

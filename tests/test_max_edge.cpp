@@ -103,14 +103,19 @@ TEST(MaxEdge, EdgeLengthRuleIsExactOnTheLattice) {
 }
 
 TEST(MaxEdge, FilledMeshWithinTheBoundAndTight) {
-  // Without decimation the longest edge is the largest filled leaf's edge: for
-  // a ball much wider than the bound, exactly the largest power of two within it.
+  // Without decimation the longest edge is the largest filled leaf's (for a
+  // ball much wider than the bound, the largest power of two L within it), or
+  // the fill's diagonals of such a leaf where they fit: a plain face's L*sqrt(2),
+  // a Kuhn cube's L*sqrt(3).
   const Image3 im = phantom3("ball", 40);
   for (double s : {2.0, 4.0, 6.0}) {
     const auto r = mesh_with(im, s, false);
     ASSERT_TRUE(r.verification);
     EXPECT_TRUE(r.verification->passed()) << failures(*r.verification);
-    const double expect = std::ldexp(1.0, surface::max_leaf_level(s));
+    const double L = std::ldexp(1.0, surface::max_leaf_level(s));
+    double expect = L;
+    for (double d : {L * std::sqrt(2.0), L * std::sqrt(3.0)})
+      if (d <= s) expect = d;
     EXPECT_NEAR(longest_edge(r.mesh), expect, 1e-9) << "S=" << s;
     EXPECT_NEAR(r.verification->edges.max_voxels, expect, 1e-9);
     EXPECT_GT(r.octree.split_size, 0);

@@ -30,7 +30,7 @@ std::size_t surface_size(const surface::Refined2& rf) { return rf.surface.segmen
 fill::LatticeTets fill_tree(surface::Refined& rf, const MeshOptions& o) {
   // Refinement's last topology verification filled the final tree already.
   if (!o.keep_background && !rf.fill.tets.empty()) return std::move(rf.fill);
-  return fill::fill_octree(rf.tree, rf.analysis, o.background, o.keep_background);
+  return fill::fill_octree(rf.tree, rf.analysis, o.background, o.keep_background, rf.fill_max_edge);
 }
 fill::LatticeTris fill_tree(surface::Refined2& rf, const MeshOptions& o) {
   return fill::fill_quadtree(rf.tree, rf.analysis, o.background, o.keep_background);
@@ -88,6 +88,7 @@ Result<MeshResultOf<D>> mesh_image(const LabelImage<D>& image, const MeshOptions
         return Error{fmt::format("mesh: --max-edge must be a positive length, not {:g}", *opt.max_edge)};
       max_edge_u = *opt.max_edge / unit;
       ro.max_leaf_level = surface::max_leaf_level(*max_edge_u);
+      ro.max_edge = *max_edge_u;
       if (ro.max_leaf_level < 0)
         return Error{opt.mm ? fmt::format("mesh: --max-edge {:g} (world units) is shorter than one voxel ({:g}), the edge of "
                                           "the smallest octree leaf: use --max-edge {:g} or more",

@@ -155,7 +155,7 @@ bool image_singular(const RootedGrid<3>& g, Label L, const octree::Lattice<3>& p
 std::size_t topology_splits(const Refined& rf, const TopologyInvariants& image_topo, std::vector<char>& split,
                             fill::LatticeTets* matched) {
   const double t0 = now();
-  fill::LatticeTets lt = fill::fill_octree(rf.tree, rf.analysis, rf.rooted.background, false);
+  fill::LatticeTets lt = fill::fill_octree(rf.tree, rf.analysis, rf.rooted.background, false, rf.fill_max_edge);
   const double t1 = now();
   // The fill's arrays move into the mesh (this is refinement's peak: the whole
   // filled mesh with its adjacency).
@@ -222,6 +222,7 @@ std::size_t topology_splits(const Refined& rf, const TopologyInvariants& image_t
 Refined refine(const IsoGrid<3>& grid, const RefineOptions& opt) {
   Refined rf;
   rf.grid = &grid;
+  rf.fill_max_edge = opt.max_edge;
   int root_level = 0;
   double t0 = now();
   rf.rooted = place_root(grid, opt.background, std::max(opt.h_im, opt.h_mi) + 1.0, &root_level);

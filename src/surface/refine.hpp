@@ -3,6 +3,7 @@
 // bounds for every material; then the surface is final.
 #pragma once
 #include <functional>
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -26,6 +27,8 @@ struct RefineOptions {
   // bound_background also the background's leaves (when they are output).
   int max_leaf_level = -1;
   bool bound_background = false;
+  // The same bound in iso voxels, for the fill's long diagonals (infinity: none).
+  double max_edge = std::numeric_limits<double>::infinity();
   // > 0: the user gave the bounds in world units (--mm), this many per iso
   // voxel; messages then speak in world units.
   double world_unit = 0;
@@ -54,6 +57,7 @@ struct Refined {
   // The fill of the final tree without the background (what hord mesh fills
   // by default), built by the last topology verification.
   fill::LatticeTets fill;
+  double fill_max_edge = std::numeric_limits<double>::infinity();  // the bound that fill was made for
 };
 
 
