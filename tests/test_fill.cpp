@@ -44,6 +44,20 @@ bool dihedrals_at_least(const std::array<I3, 4>& t, i128 num, i128 den, int* equ
     }
   return true;
 }
+
+// The perimeter of a face [0,4]^2 in its plane (P maps (u, v) to the point),
+// corners in ring order with the midpoints of the sides in bit set `mids`.
+template <class Plane>
+std::vector<I3> face_ring(const Plane& P, int mids) {
+  static constexpr int corner[4][2] = {{0, 0}, {4, 0}, {4, 4}, {0, 4}};
+  std::vector<I3> ring;
+  for (int k = 0; k < 4; ++k) {
+    const int n = (k + 1) % 4;
+    ring.push_back(P(corner[k][0], corner[k][1]));
+    if ((mids >> k) & 1) ring.push_back(P((corner[k][0] + corner[n][0]) / 2, (corner[k][1] + corner[n][1]) / 2));
+  }
+  return ring;
+}
 }  // namespace
 
 TEST(FillStencils, EveryTetrahedronHasDihedralsAtLeast35Degrees) {
@@ -75,16 +89,7 @@ TEST(FillStencils, EveryTetrahedronHasDihedralsAtLeast35Degrees) {
           ++tets;
         }
       };
-      const int corner[4][2] = {{0, 0}, {4, 0}, {4, 4}, {0, 4}};
-      for (int mids = 0; mids < 16; ++mids) {
-        std::vector<I3> ring;
-        for (int k = 0; k < 4; ++k) {
-          const int n = (k + 1) % 4;
-          ring.push_back(P(corner[k][0], corner[k][1]));
-          if ((mids >> k) & 1) ring.push_back(P((corner[k][0] + corner[n][0]) / 2, (corner[k][1] + corner[n][1]) / 2));
-        }
-        fan(P(2, 2), ring);
-      }
+      for (int mids = 0; mids < 16; ++mids) fan(P(2, 2), face_ring(P, mids));
       for (int q = 0; q < 4; ++q) {
         const int u0 = (q & 1) * 2, v0 = (q >> 1) * 2;
         fan(P(u0 + 1, v0 + 1), {P(u0, v0), P(u0 + 2, v0), P(u0 + 2, v0 + 2), P(u0, v0 + 2)});
@@ -133,14 +138,8 @@ TEST(FillStencils, PlainFacesAndCornerConesKeep35Degrees) {
         split(0, 0, 4);
         for (int q = 0; q < 4; ++q) split((q & 1) * 2, (q >> 1) * 2, 2);
         if (apex == centre) continue;  // the centre's fans: the test above
-        const int cs[4][2] = {{0, 0}, {4, 0}, {4, 4}, {0, 4}};
         for (int mids = 0; mids < 16; ++mids) {
-          std::vector<I3> ring;
-          for (int k = 0; k < 4; ++k) {
-            const int nx = (k + 1) % 4;
-            ring.push_back(P(cs[k][0], cs[k][1]));
-            if ((mids >> k) & 1) ring.push_back(P((cs[k][0] + cs[nx][0]) / 2, (cs[k][1] + cs[nx][1]) / 2));
-          }
+          const std::vector<I3> ring = face_ring(P, mids);
           for (std::size_t k = 0; k < ring.size(); ++k) check({apex, P(2, 2), ring[k], ring[(k + 1) % ring.size()]});
         }
       }
