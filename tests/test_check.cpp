@@ -2,6 +2,7 @@
 #include <gtest/gtest.h>
 #include <tbb/global_control.h>
 
+#include <algorithm>
 #include <cmath>
 #include <map>
 #include <random>
@@ -10,6 +11,7 @@
 #include "hord/check.hpp"
 #include "hord/phantom.hpp"
 #include "hord/iso_grid.hpp"
+#include "hord/mesher.hpp"
 #include "hord/topology.hpp"
 #include "support/mesh_edit.hpp"
 #include "support/voxel_mesher.hpp"
@@ -115,6 +117,51 @@ TEST(CheckVoxelMesh, PinchesAreReproducedNotSmoothed) {
   EXPECT_EQ(r.image_topology.materials[0].region.components(), 1);
   // Four cubes chained by three pinches: χ = 4 - 3 (edges: χ 1 each... ) — just
   // the mesh must agree with the image, which the pass above asserts.
+}
+
+TEST(CheckKnownImageTopology, UsedForItsBackgroundOnly) {
+  // hord mesh hands its refinement's image invariants to the check (isotropic
+  // images): the check then compares the mesh with them. Tampered invariants
+  // show they are used; given for another background they are ignored.
+  const auto im = phantom<3>("torus", 20);
+  const auto mesh = test::voxel_mesh(im);
+  CheckOptions o = strict();
+  const auto plain = check_mesh(im, mesh, o);
+  ASSERT_TRUE(plain.passed());
+  o.image_topology = image_topology(make_iso_grid(im), 0);
+  EXPECT_EQ(o.image_topology->materials.size(), plain.image_topology.materials.size());
+  const auto known = check_mesh(im, mesh, o);
+  EXPECT_TRUE(known.passed());
+  EXPECT_TRUE(known.topology_mismatches.empty());
+  auto& euler = o.image_topology->materials.at(0).boundary.euler;
+  euler.push_back(2);  // one more boundary component
+  std::sort(euler.begin(), euler.end());
+  EXPECT_FALSE(check_mesh(im, mesh, o).topology_mismatches.empty());
+  o.image_topology->background = 7;
+  EXPECT_TRUE(check_mesh(im, mesh, o).topology_mismatches.empty());
+}
+
+TEST(CheckKnownImageTopology, TheRefinementsInvariantsAreTheNativeImages) {
+  // What hord mesh passes on (isotropic images, where its grid is the native
+  // one) equals what the check computes from the native voxels.
+  for (const char* name : {"linked_tori", "cavity", "pinches", "voronoi"}) {
+    const auto im = phantom<3>(name, 20);
+    MeshOptions mo;
+    mo.h_im = mo.h_mi = 1.0;
+    const auto r = make_mesh(im, mo);
+    ASSERT_TRUE(r.ok()) << r.error();
+    ASSERT_TRUE(r->verification.has_value());
+    EXPECT_TRUE(r->verification->passed()) << name;
+    const TopologyInvariants native = image_topology(make_iso_grid(im), 0);
+    ASSERT_EQ(r->verification->image_topology.materials.size(), native.materials.size()) << name;
+    for (std::size_t k = 0; k < native.materials.size(); ++k) {
+      EXPECT_EQ(r->verification->image_topology.materials[k].region, native.materials[k].region) << name;
+      EXPECT_EQ(r->verification->image_topology.materials[k].boundary, native.materials[k].boundary) << name;
+    }
+    ASSERT_EQ(r->verification->image_topology.interfaces.size(), native.interfaces.size()) << name;
+    for (std::size_t k = 0; k < native.interfaces.size(); ++k)
+      EXPECT_EQ(r->verification->image_topology.interfaces[k].complex, native.interfaces[k].complex) << name;
+  }
 }
 
 TEST(CheckDefects, RemovedTetrahedronIsCaught) {

@@ -38,6 +38,10 @@ struct CheckOptions {
   // Required bound on the length of every edge (voxels of the smallest
   // spacing, or world units with mm).
   std::optional<double> max_edge;
+  // The image's invariants on its native voxels, if already computed with
+  // image_topology (hord mesh's refinement does, for an isotropic image):
+  // they depend on the image and the background alone. Unset: computed here.
+  std::optional<TopologyInvariants> image_topology;
 };
 
 struct MaterialVolume {

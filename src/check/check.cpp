@@ -145,7 +145,9 @@ CheckReport check_mesh(const LabelImage<D>& image, const Mesh<D>& mesh, const Ch
 
   if (opt.topology) {
     progress("topology", 0.0);
-    rep.image_topology = image_topology(native_grid, static_cast<Label>(opt.background));
+    rep.image_topology = opt.image_topology && opt.image_topology->background == opt.background
+                             ? *opt.image_topology
+                             : image_topology(native_grid, static_cast<Label>(opt.background));
     rep.mesh_topology = mesh_topology(mesh, opt.background, &g.incidence, &g.neighbors);
     rep.topology_mismatches = compare_topology(rep.image_topology, rep.mesh_topology);
     rep.topology_measured = true;

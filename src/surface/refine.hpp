@@ -10,6 +10,7 @@
 #include "check/fidelity_reference.hpp"
 #include "fill/fill.hpp"
 #include "hord/iso_grid.hpp"
+#include "hord/topology.hpp"
 #include "octree/label_summary.hpp"
 #include "surface/analysis.hpp"
 #include "surface/place_root.hpp"
@@ -57,6 +58,7 @@ struct Refined {
   // The fill of the final tree without the background (what hord mesh fills
   // by default), built by the last topology verification.
   fill::LatticeTets fill;
+  TopologyInvariants image_topology;  // of `grid` (the isotropic one), which refinement matched
   double fill_max_edge = std::numeric_limits<double>::infinity();  // the bound that fill was made for
 };
 
