@@ -119,6 +119,57 @@ TEST(CheckVoxelMesh, PinchesAreReproducedNotSmoothed) {
   // the mesh must agree with the image, which the pass above asserts.
 }
 
+namespace {
+template <int D>
+void expect_same_invariants(const TopologyInvariants& x, const TopologyInvariants& y, const std::string& what) {
+  ASSERT_EQ(x.materials.size(), y.materials.size()) << what;
+  for (std::size_t k = 0; k < x.materials.size(); ++k) {
+    EXPECT_EQ(x.materials[k].label, y.materials[k].label) << what;
+    EXPECT_EQ(x.materials[k].region, y.materials[k].region) << what << " material " << x.materials[k].label;
+    EXPECT_EQ(x.materials[k].boundary, y.materials[k].boundary) << what << " material " << x.materials[k].label;
+  }
+  ASSERT_EQ(x.interfaces.size(), y.interfaces.size()) << what;
+  for (std::size_t k = 0; k < x.interfaces.size(); ++k) {
+    EXPECT_EQ(x.interfaces[k].a, y.interfaces[k].a) << what;
+    EXPECT_EQ(x.interfaces[k].b, y.interfaces[k].b) << what;
+    EXPECT_EQ(x.interfaces[k].complex, y.interfaces[k].complex) << what;
+  }
+}
+}  // namespace
+
+TEST(CheckKnownImageTopology, NativeAndIsotropicGridsHaveTheSameInvariants) {
+  // Why refinement and check may take the image's invariants on its native
+  // voxels: the isotropic grid subdivides each voxel into a box of cells.
+  // Random one-voxel labels (pinches everywhere) at integer and non-integer
+  // spacing ratios, 3D and 2D.
+  std::mt19937 rng(5);
+  const std::vector<std::array<double, 3>> spacings{{1, 1, 1.3}, {0.617188, 0.617188, 1.33333}, {1, 2, 3},
+                                                    {1.05, 1, 1}, {2.5, 1, 1.7}, {1, 1.5, 1}};
+  int compared = 0;
+  for (const auto& sp : spacings)
+    for (int trial = 0; trial < 4; ++trial) {
+      Image3 im;
+      const int n = 5 + trial;
+      im.dims = {n, n + 1, n - 1};
+      im.labels.resize(static_cast<std::size_t>(im.dims[0] * im.dims[1] * im.dims[2]));
+      std::uniform_int_distribution<int> pick(0, 1 + trial % 3);
+      for (auto& l : im.labels) l = static_cast<Label>(pick(rng));
+      im.frame.spacing = sp;
+      const IsoGrid<3> iso = make_iso_grid(im);
+      ASSERT_FALSE(iso.identity);
+      expect_same_invariants<3>(image_topology(iso, 0), image_topology(native_grid(iso), 0), "3D trial");
+      Image2 im2;
+      im2.dims = {n + 3, n + 2};
+      im2.labels.resize(static_cast<std::size_t>(im2.dims[0] * im2.dims[1]));
+      for (auto& l : im2.labels) l = static_cast<Label>(pick(rng));
+      im2.frame.spacing = {sp[0], sp[2]};
+      const IsoGrid<2> iso2 = make_iso_grid(im2);
+      if (!iso2.identity) expect_same_invariants<2>(image_topology(iso2, 0), image_topology(native_grid(iso2), 0), "2D trial");
+      ++compared;
+    }
+  EXPECT_EQ(compared, 24);
+}
+
 TEST(CheckKnownImageTopology, UsedForItsBackgroundOnly) {
   // hord mesh hands its refinement's image invariants to the check (isotropic
   // images): the check then compares the mesh with them. Tampered invariants

@@ -39,8 +39,8 @@ struct CheckOptions {
   // spacing, or world units with mm).
   std::optional<double> max_edge;
   // The image's invariants on its native voxels, if already computed with
-  // image_topology (hord mesh's refinement does, for an isotropic image):
-  // they depend on the image and the background alone. Unset: computed here.
+  // image_topology (hord mesh's refinement does): they depend on the image
+  // and the background alone. Unset: computed here.
   std::optional<TopologyInvariants> image_topology;
 };
 

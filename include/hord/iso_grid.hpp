@@ -64,6 +64,22 @@ struct IsoGrid {
 template <int D>
 IsoGrid<D> make_iso_grid(const LabelImage<D>& image);
 
+// The native voxels of iso's image as a grid (the identity map). Its topology
+// is the iso grid's: nearest-neighbour resampling is monotone and onto along
+// each axis, so it subdivides every voxel into a box of cells (a test holds
+// the invariants of the two to agreeing); and it has fewer cells.
+template <int D>
+IsoGrid<D> native_grid(const IsoGrid<D>& iso) {
+  IsoGrid<D> g = iso;
+  if (iso.identity) return g;
+  g.dims = iso.image->dims;
+  g.identity = true;
+  g.ratio.fill(1.0);
+  for (auto& m : g.map) m.clear();
+  g.frame = iso.image->frame;
+  return g;
+}
+
 // The size of a native voxel along axis a in cells: spacing_a / cell, taken as
 // the nearest integer when it is within 1e-6 of it (relative; the same
 // tolerance that calls an image isotropic), since spacings are stored rounded

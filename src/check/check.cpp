@@ -66,16 +66,8 @@ CheckReport check_mesh(const LabelImage<D>& image, const Mesh<D>& mesh, const Ch
   // u-space is the isotropic grid's: identical for both reference modes.
   const IsoGrid<D> iso = make_iso_grid(image);
   const bool native = opt.native || iso.identity;
-  // The native voxels as a grid (identity map); topology is the same on both
-  // (the resampling is monotone and onto), and cheaper on the native one.
-  IsoGrid<D> native_grid = iso;
-  if (!iso.identity) {
-    native_grid.dims = image.dims;
-    native_grid.identity = true;
-    native_grid.ratio.fill(1.0);
-    for (auto& m : native_grid.map) m.clear();
-    native_grid.frame = image.frame;
-  }
+  // The native voxels as a grid: the same topology, fewer cells.
+  const IsoGrid<D> native_grid = hord::native_grid(iso);
   rep.reference = native ? fmt::format("native voxels {} ({} voxel units of {:g})", grid_text<D>(image.dims),
                                        iso.identity ? "isotropic," : "anisotropic,", iso.cell)
                          : fmt::format("isotropic grid {} of cell {:g} (nearest-neighbour from {}; --resampled)",

@@ -153,9 +153,9 @@ Result<MeshResultOf<D>> mesh_image(const LabelImage<D>& image, const MeshOptions
       co.mm = opt.mm;
       co.background = opt.background;
       co.max_edge = opt.max_edge;
-      // On an isotropic image the refinement's grid is the native one: its
-      // invariants are the image's (the mesh's are computed afresh).
-      if (iso.identity) co.image_topology = rf.image_topology;
+      // The refinement computed the image's invariants on its native voxels,
+      // as the check would (the mesh's are computed afresh).
+      co.image_topology = rf.image_topology;
       out.verification = check_mesh(image, m, co);
       stage_done(out, "verify", t);
     }

@@ -58,7 +58,7 @@ struct Refined {
   // The fill of the final tree without the background (what hord mesh fills
   // by default), built by the last topology verification.
   fill::LatticeTets fill;
-  TopologyInvariants image_topology;  // of `grid` (the isotropic one), which refinement matched
+  TopologyInvariants image_topology;  // of the native voxels (the iso grid's too), which refinement matched
   double fill_max_edge = std::numeric_limits<double>::infinity();  // the bound that fill was made for
 };
 

@@ -17,7 +17,7 @@ struct Refined2 {
   LatticeSurface2 surface;
   RefineStats stats;  // reasons: materials, manifold, faces (= sides), cycle (= arcs)
   detail::FidelityReference<2> reference;  // what fidelity was certified against (decimation keeps it)
-  TopologyInvariants image_topology;       // of `grid` (the isotropic one), which refinement matched
+  TopologyInvariants image_topology;       // of the native voxels (the iso grid's too), which refinement matched
 };
 
 Refined2 refine_2d(const IsoGrid<2>& grid, const RefineOptions& options);
