@@ -145,7 +145,7 @@ TEST(CheckKnownImageTopology, NativeAndIsotropicGridsHaveTheSameInvariants) {
   std::mt19937 rng(5);
   const std::vector<std::array<double, 3>> spacings{{1, 1, 1.3}, {0.617188, 0.617188, 1.33333}, {1, 2, 3},
                                                     {1.05, 1, 1}, {2.5, 1, 1.7}, {1, 1.5, 1}};
-  int compared = 0;
+  int compared_2d = 0;
   for (const auto& sp : spacings)
     for (int trial = 0; trial < 4; ++trial) {
       Image3 im;
@@ -164,15 +164,16 @@ TEST(CheckKnownImageTopology, NativeAndIsotropicGridsHaveTheSameInvariants) {
       for (auto& l : im2.labels) l = static_cast<Label>(pick(rng));
       im2.frame.spacing = {sp[0], sp[2]};
       const IsoGrid<2> iso2 = make_iso_grid(im2);
-      if (!iso2.identity) expect_same_invariants<2>(image_topology(iso2, 0), image_topology(native_grid(iso2), 0), "2D trial");
-      ++compared;
+      if (iso2.identity) continue;  // {1, 1.5, 1} is isotropic in (x, z)
+      expect_same_invariants<2>(image_topology(iso2, 0), image_topology(native_grid(iso2), 0), "2D trial");
+      ++compared_2d;
     }
-  EXPECT_EQ(compared, 24);
+  EXPECT_EQ(compared_2d, 20);
 }
 
 TEST(CheckKnownImageTopology, UsedForItsBackgroundOnly) {
-  // hord mesh hands its refinement's image invariants to the check (isotropic
-  // images): the check then compares the mesh with them. Tampered invariants
+  // hord mesh hands its refinement's image invariants to the check, which
+  // then compares the mesh with them. Tampered invariants
   // show they are used; given for another background they are ignored.
   const auto im = phantom<3>("torus", 20);
   const auto mesh = test::voxel_mesh(im);
@@ -193,17 +194,20 @@ TEST(CheckKnownImageTopology, UsedForItsBackgroundOnly) {
 }
 
 TEST(CheckKnownImageTopology, TheRefinementsInvariantsAreTheNativeImages) {
-  // What hord mesh passes on (isotropic images, where its grid is the native
-  // one) equals what the check computes from the native voxels.
+  // What hord mesh's refinement computed and passed on to its check equals
+  // what the check computes itself from the native voxels, for isotropic and
+  // anisotropic images.
+  int k = 0;
   for (const char* name : {"linked_tori", "cavity", "pinches", "voronoi"}) {
-    const auto im = phantom<3>(name, 20);
+    auto im = phantom<3>(name, 20);
+    if (k++ % 2) im.frame.spacing = {1.0, 1.0, 1.6};
     MeshOptions mo;
     mo.h_im = mo.h_mi = 1.0;
     const auto r = make_mesh(im, mo);
     ASSERT_TRUE(r.ok()) << r.error();
     ASSERT_TRUE(r->verification.has_value());
     EXPECT_TRUE(r->verification->passed()) << name;
-    const TopologyInvariants native = image_topology(make_iso_grid(im), 0);
+    const TopologyInvariants native = image_topology(native_grid(make_iso_grid(im)), 0);
     ASSERT_EQ(r->verification->image_topology.materials.size(), native.materials.size()) << name;
     for (std::size_t k = 0; k < native.materials.size(); ++k) {
       EXPECT_EQ(r->verification->image_topology.materials[k].region, native.materials[k].region) << name;

@@ -64,9 +64,10 @@ TEST(FillStencils, EveryTetrahedronHasDihedralsAtLeast35Degrees) {
   // A leaf [0,4]^3 in half-voxel units (two voxels), centre (2,2,2). Each face
   // is either one minimal face fanned from its centre over its corners and any
   // subset of its four side midpoints, or four sub-faces (the neighbour across
-  // is smaller) each fanned from its own centre over its four corners. These are
-  // all the tetrahedra fill_octree creates (edge midpoints exist only on full
-  // edges of every leaf around them, so quarter points never occur).
+  // is smaller) each fanned from its own centre over its four corners. With the
+  // next test's, these are all the tetrahedra fill_octree creates (edge
+  // midpoints exist only on full edges of every leaf around them, so quarter
+  // points never occur).
   const I3 C{2, 2, 2};
   int tets = 0, at_bound = 0;
   for (int axis = 0; axis < 3; ++axis)

@@ -67,7 +67,7 @@ CheckReport check_mesh(const LabelImage<D>& image, const Mesh<D>& mesh, const Ch
   const IsoGrid<D> iso = make_iso_grid(image);
   const bool native = opt.native || iso.identity;
   // The native voxels as a grid: the same topology, fewer cells.
-  const IsoGrid<D> native_grid = hord::native_grid(iso);
+  const IsoGrid<D> voxels = native_grid(iso);
   rep.reference = native ? fmt::format("native voxels {} ({} voxel units of {:g})", grid_text<D>(image.dims),
                                        iso.identity ? "isotropic," : "anisotropic,", iso.cell)
                          : fmt::format("isotropic grid {} of cell {:g} (nearest-neighbour from {}; --resampled)",
@@ -139,7 +139,7 @@ CheckReport check_mesh(const LabelImage<D>& image, const Mesh<D>& mesh, const Ch
     progress("topology", 0.0);
     rep.image_topology = opt.image_topology && opt.image_topology->background == opt.background
                              ? *opt.image_topology
-                             : image_topology(native_grid, static_cast<Label>(opt.background));
+                             : image_topology(voxels, static_cast<Label>(opt.background));
     rep.mesh_topology = mesh_topology(mesh, opt.background, &g.incidence, &g.neighbors);
     rep.topology_mismatches = compare_topology(rep.image_topology, rep.mesh_topology);
     rep.topology_measured = true;

@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <stdexcept>
 #include <vector>
 
 #include "geometry/predicates.hpp"
@@ -56,6 +57,8 @@ void leaf_tets(const surface::LinearTree<3>& t, const surface::Analysis& an, std
   // A side is one minimal face or four (the neighbour across is smaller).
   const std::size_t n = static_cast<std::size_t>(last - first);
   std::array<surface::FaceFan, 24> fans;
+  if (n > fans.size())  // a 2:1-balanced tree has at most four per side
+    throw std::logic_error("fill: a leaf with more than 24 minimal faces (the tree is not 2:1 balanced)");
   std::vector<SideFace> sides(n);
   for (std::size_t j = 0; j < n; ++j) {
     const auto& f = an.faces[static_cast<std::size_t>(an.leaf_faces[static_cast<std::size_t>(first) + j])];

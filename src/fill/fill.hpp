@@ -1,5 +1,5 @@
-// HORD §3.2: fill every leaf with the cones from its centre over the
-// triangulation of its minimal faces. Each tetrahedron takes the leaf's label
+// HORD §3.2: fill every leaf with the cones from one apex (its centre, or
+// one of two corners) over the triangulation of its minimal faces. Each tetrahedron takes the leaf's label
 // on that face sector, so the interfaces of the filled mesh cover exactly the
 // surface of §3.1, and conformity follows from every minimal face being
 // triangulated once, the same way, for both of its leaves.
@@ -35,7 +35,9 @@ bool plain_face(const surface::FaceFan& fan);
 // Kuhn tetrahedra of the cube). Only the lowest and the highest corner lie on
 // the diagonals of plain faces. A quarter face (the neighbour across is
 // smaller) on a far side must be plain: a corner's cone over a quarter fan
-// would fall below the stencils' 35.26°.
+// would fall below the stencils' 35.26°. (On the analysed trees this clause is
+// a guard: a quartered far side splits the edges it shares with the near
+// sides, which then have side midpoints and are not plain.)
 struct SideFace {
   bool high;   // on one of the leaf's three high sides (x, y or z at its far end)
   bool whole;  // the side's only minimal face (the neighbour across is not smaller)

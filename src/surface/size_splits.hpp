@@ -1,7 +1,9 @@
-// The element-size bound (--max-edge) in the octree: every edge of a leaf's
-// fill is at most the leaf's size (cones from the centre, at most sqrt(D)/2 of
-// it, over fans of the leaf's minimal faces, whose boundary edges are at most a
-// face edge), so leaves no larger than the bound give a fill within it.
+// The element-size bound (--max-edge) in the octree: a leaf's fill has no edge
+// longer than the leaf's size (cones from the centre, at most sqrt(D)/2 of it,
+// over fans of the leaf's minimal faces, whose boundary edges are at most a
+// face edge) except the fill's diagonals (sqrt(2) and sqrt(3) times it), which
+// it draws only within the bound; so leaves no larger than the bound give a
+// fill within it.
 #pragma once
 #include <cmath>
 #include <cstdint>
