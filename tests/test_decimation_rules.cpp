@@ -1210,13 +1210,20 @@ std::unique_ptr<State> clash_state(bool with_t2) {
   if (with_t2) tets.push_back(orient_cell(kClashPts, {4, 5, 6, 7}));
   return make_state(kClashPts, tets, std::vector<std::int32_t>(tets.size(), 1));
 }
+// The scene with its outer-boundary index (root level 3, cells of 8 half voxels).
+struct ClashScene {
+  std::unique_ptr<State> s;
+  OuterBoundary ob;
+  Region all;  // everything
+  explicit ClashScene(bool with_t2) : s(clash_state(with_t2)) { ob.build(*s, 3, 8); }
+};
+// T2's four faces.
+std::array<TriKey, 4> t2_faces() { return {tri_key(4, 5, 6), tri_key(4, 5, 7), tri_key(4, 6, 7), tri_key(5, 6, 7)}; }
 }  // namespace
 
 TEST(Embedding, OuterBoundaryClashFindsATriangleCrossingAnotherPartOfTheBoundary) {
-  auto s = clash_state(true);
-  OuterBoundary ob;
-  ob.build(*s, 3, 8);
-  const Region all;
+  ClashScene scene(true);
+  auto& [s, ob, all] = scene;
   // Through T2's bottom and slanted faces.
   EXPECT_EQ(ob.clash(*s, tri_key(8, 9, 10), -1, all), Tri::yes);
   // Far from both tetrahedra.
@@ -1242,10 +1249,8 @@ TEST(Embedding, OuterBoundaryClashFindsATriangleCrossingAnotherPartOfTheBoundary
 
 TEST(Embedding, OuterBoundaryInsertAddsFacesAndDeadFacesStopCounting) {
   // Built without T2; T2 is added to the mesh afterwards.
-  auto s = clash_state(false);
-  OuterBoundary ob;
-  ob.build(*s, 3, 8);
-  const Region all;
+  ClashScene scene(false);
+  auto& [s, ob, all] = scene;
   const Cell t2 = orient_cell(kClashPts, {4, 5, 6, 7});
   s->tets.push_back(t2);
   s->lab.push_back(1);
@@ -1253,7 +1258,7 @@ TEST(Embedding, OuterBoundaryInsertAddsFacesAndDeadFacesStopCounting) {
   for (auto v : t2) s->inc.add(static_cast<std::size_t>(v), 1);
   EXPECT_EQ(ob.clash(*s, tri_key(8, 9, 10), -1, all), Tri::no);  // not indexed yet
   std::vector<std::size_t> cells;
-  for (const auto& t : {tri_key(4, 5, 6), tri_key(4, 5, 7), tri_key(4, 6, 7), tri_key(5, 6, 7)}) ob.insert(*s, t, &cells);
+  for (const auto& t : t2_faces()) ob.insert(*s, t, &cells);
   EXPECT_FALSE(cells.empty());
   EXPECT_EQ(ob.clash(*s, tri_key(8, 9, 10), -1, all), Tri::yes);
   // A triangle inside one cell (of 8 half voxels) is added to that cell
@@ -1273,15 +1278,13 @@ TEST(Embedding, OuterBoundaryInsertAddsFacesAndDeadFacesStopCounting) {
 
 TEST(Embedding, OuterBoundaryEraseDropsAFaceThatLeftTheBoundary) {
   // T2 alive and indexed: the thin triangle clashes with it.
-  auto s = clash_state(true);
-  OuterBoundary ob;
-  ob.build(*s, 3, 8);
-  const Region all;
+  ClashScene scene(true);
+  auto& [s, ob, all] = scene;
   ASSERT_EQ(ob.clash(*s, tri_key(8, 9, 10), -1, all), Tri::yes);
   const std::size_t bytes = ob.bytes();
   // Erasing T2's faces (as a collapse does when they leave the outer
   // boundary) removes every record: no clash although T2 is still alive.
-  for (const auto& t : {tri_key(4, 5, 6), tri_key(4, 5, 7), tri_key(4, 6, 7), tri_key(5, 6, 7)}) ob.erase(*s, t);
+  for (const auto& t : t2_faces()) ob.erase(*s, t);
   EXPECT_EQ(ob.clash(*s, tri_key(8, 9, 10), -1, all), Tri::no);
   // Erasing a face that is not listed changes nothing; T1's faces stay.
   ob.erase(*s, tri_key(11, 12, 13));
