@@ -10,6 +10,7 @@
 #include <map>
 
 #include "check/complex_invariants.hpp"
+#include "check/pixel_invariants.hpp"
 #include "surface/disk_test.hpp"
 
 namespace hord::surface {
@@ -162,20 +163,20 @@ FaceInfo analyse_face(const MinFace<3>& f, const LinearTree<3>& t, const RootedG
   {
     using detail::GroupedCell;
     std::vector<Label> through;
-    std::vector<GroupedCell<4>> image_cells;
     auto group_of = [&](Label l) {
       auto it = std::find(through.begin(), through.end(), l);
       if (it != through.end()) return static_cast<std::int32_t>(it - through.begin());
       through.push_back(l);
       return static_cast<std::int32_t>(through.size() - 1);
     };
-    const std::int64_t n1 = s + 1;
+    // Per pixel of the face: the group of the label continuing through it, or -1.
+    thread_local std::vector<std::int32_t> image_groups;
+    image_groups.assign(static_cast<std::size_t>(s) * static_cast<std::size_t>(s), -1);
     for (std::int32_t v = 0; v < s; ++v)
       for (std::int32_t u = 0; u < s; ++u) {
         const PairType ty = type_at(u, v);
         if (pair_below(ty) != pair_above(ty)) continue;
-        const std::int32_t gid = group_of(pair_below(ty));
-        image_cells.push_back({gid, {u + n1 * v, (u + 1) + n1 * v, (u + 1) + n1 * (v + 1), u + n1 * (v + 1)}});
+        image_groups[static_cast<std::size_t>(u + s * v)] = group_of(pair_below(ty));
       }
     // The coarse sectors, in half-voxel units on the face: centre (s, s).
     const FaceFan fan = face_fan(f, info);
@@ -197,7 +198,7 @@ FaceInfo analyse_face(const MinFace<3>& f, const LinearTree<3>& t, const RootedG
       fail();
       return info;
     }
-    const auto ii = detail::complex_invariants<4>(std::move(image_cells), groups);
+    const auto ii = detail::pixel_invariants(image_groups, s, s, groups);
     const auto ci = detail::complex_invariants<3>(std::move(coarse_cells), groups);
     for (std::int32_t g2 = 0; g2 < groups; ++g2)
       if (!(ii[static_cast<std::size_t>(g2)] == ci[static_cast<std::size_t>(g2)])) {
