@@ -616,7 +616,7 @@ void analyse_leaves(const LinearTree<3>& t, const RootedGrid<3>& g, const octree
         continue;
       }
       // Sides of faces as edges, from probes around their first unit segment.
-      auto side = [&](int axis, const Point<3>& lo, std::int32_t len) {
+      auto probe_side = [&](int axis, const Point<3>& lo, std::int32_t len) {
         MinEdge e;
         e.axis = axis;
         e.anchor = lo;
@@ -637,6 +637,22 @@ void analyse_leaves(const LinearTree<3>& t, const RootedGrid<3>& g, const octree
         std::vector<char> dummy;
         std::atomic<std::int64_t> unused{0};
         return std::make_pair(true, analyse_edge(e, t, g, ls, dummy, unused).midpoint);
+      };
+      // Two faces of the leaf share each side: the first answer is kept.
+      struct Known {
+        int axis;
+        Point<3> lo;
+        std::int32_t len;
+        std::pair<bool, bool> answer;
+      };
+      Known known[64];
+      int n_known = 0;
+      auto side = [&](int axis, const Point<3>& lo, std::int32_t len) {
+        for (int q = 0; q < n_known; ++q)
+          if (known[q].axis == axis && known[q].len == len && known[q].lo == lo) return known[q].answer;
+        const auto answer = probe_side(axis, lo, len);
+        if (n_known < 64) known[n_known++] = {axis, lo, len, answer};
+        return answer;
       };
       std::vector<Sector> sectors;
       bool faces_ok = true;
