@@ -11,6 +11,8 @@
 #include "hord/phantom.hpp"
 #include "hord/surface.hpp"
 #include "support/random_images.hpp"
+#include "octree/linear_tree.hpp"
+#include "surface/analysis.hpp"
 #include "surface/refine.hpp"
 
 using namespace hord;
@@ -87,4 +89,34 @@ TEST(RefineFidelity, IncrementalRoundsReachTheTreeOfFullRounds) {
     }
   // Most cases need a fidelity split, so a second fidelity round runs on a memo.
   EXPECT_GT(with_later_rounds, 10);
+}
+
+// The per-leaf flags of the voxel-only conditions survive a split only on the
+// leaves that are still the same cubes; the children of a split leaf (the
+// first of which has its parent's key) start without.
+TEST(RefineAnalysis, VoxelFlagsFollowTheUnchangedLeaves) {
+  octree::LinearTree<3> before = octree::make_root<3>(3);
+  before = octree::split_leaves(before, std::vector<char>(1, 1));  // 8 leaves of size 4
+  std::vector<char> flags(before.size(), 1);
+  flags[5] = 0;
+  std::vector<char> split(before.size(), 0);
+  split[0] = split[3] = 1;
+  const octree::LinearTree<3> after = octree::split_leaves(before, split);
+  ASSERT_EQ(after.size(), 22u);
+  const std::vector<char> carried = surface::carry_voxel_flags(before, flags, after);
+  ASSERT_EQ(carried.size(), after.size());
+  int kept = 0;
+  for (std::size_t i = 0; i < after.size(); ++i) {
+    const bool old_leaf = after.levels[i] == 2;
+    if (!old_leaf) {
+      EXPECT_EQ(carried[i], 0) << i;
+      continue;
+    }
+    // The same cube in `before`, and its flag.
+    std::size_t j = 0;
+    while (before.keys[j] != after.keys[i]) ++j;
+    EXPECT_EQ(carried[i], flags[j]) << i;
+    kept += carried[i];
+  }
+  EXPECT_EQ(kept, 5);  // 8 leaves, two split, one without its flag
 }

@@ -243,7 +243,8 @@ const std::array<int, 256> kEulerContribution8 = [] {
 // cone is), and per label pair the same interface components and χ.
 bool leaf_conditions(const LinearTree<3>& t, std::size_t i, const RootedGrid<3>& g, const octree::LabelPyramid<3>& pyramid,
                      const LabelSet& ls, const std::vector<Sector>& sectors, std::atomic<std::int64_t>& manifold,
-                     std::atomic<std::int64_t>& local_topology) {
+                     std::atomic<std::int64_t>& local_topology, char* voxels_ok = nullptr) {
+  const bool voxels_known = voxels_ok && *voxels_ok;
   using detail::GroupedCell;
   const Point<3> A = t.anchor(i);
   const std::int32_t s = t.leaf_size(i);
@@ -286,18 +287,18 @@ bool leaf_conditions(const LinearTree<3>& t, std::size_t i, const RootedGrid<3>&
             p[c] = v + dc[j];
             q[static_cast<std::size_t>(j)] = vid(p[0], p[1], p[2]);
           }
-          all.push_back(q);
+          if (!voxels_known) all.push_back(q);
           image_pairs[{std::min(l0, l1), std::max(l0, l1)}].push_back(q);
         }
     }
   }
-  if (all.empty()) return true;
-  if (!disk_test(all).disk) {
+  if (image_pairs.empty()) return true;
+  if (!voxels_known && !disk_test(all).disk) {
     ++manifold;
     return false;
   }
   // Each material of a two-material leaf: one component, χ = 1.
-  if (ls.n == 2) {
+  if (ls.n == 2 && !voxels_known) {
     // The leaf's voxels of label a, in a grid padded by one empty layer (no
     // bounds tests below); the others are b.
     const std::int32_t P = s + 2;
@@ -367,6 +368,7 @@ bool leaf_conditions(const LinearTree<3>& t, std::size_t i, const RootedGrid<3>&
       }
     }
   }
+  if (voxels_ok) *voxels_ok = 1;  // the conditions above hold for good
   // Interfaces per label pair: image voxel faces in the closed leaf against the
   // coarse triangles in it (the fan over the cycle and the face sectors).
   std::map<std::pair<Label, Label>, std::vector<std::array<std::int64_t, 3>>> coarse_pairs;
@@ -604,7 +606,8 @@ std::vector<MinFace<3>> local_min_faces(const LinearTree<3>& t, std::size_t i) {
 }  // namespace
 
 void analyse_leaves(const LinearTree<3>& t, const RootedGrid<3>& g, const octree::LabelPyramid<3>& pyramid, const std::vector<LabelSet>& ls,
-                    const std::vector<std::uint32_t>& leaves, std::vector<char>& split, SplitReasons& reasons) {
+                    const std::vector<std::uint32_t>& leaves, std::vector<char>& split, SplitReasons& reasons,
+                    std::vector<char>* voxels_ok) {
   std::atomic<std::int64_t> r_mat{0}, r_man{0}, r_int{0}, r_edge{0}, r_face{0}, r_cyc{0};
   tbb::parallel_for(tbb::blocked_range<std::size_t>(0, leaves.size(), 16), [&](const auto& r) {
     for (std::size_t k = r.begin(); k != r.end(); ++k) {
@@ -667,11 +670,23 @@ void analyse_leaves(const LinearTree<3>& t, const RootedGrid<3>& g, const octree
         mark(split, static_cast<std::int64_t>(i));
         continue;
       }
-      if (!leaf_conditions(t, i, g, pyramid, ls[i], sectors, r_man, r_int)) mark(split, static_cast<std::int64_t>(i));
+      if (!leaf_conditions(t, i, g, pyramid, ls[i], sectors, r_man, r_int, voxels_ok ? &(*voxels_ok)[i] : nullptr))
+        mark(split, static_cast<std::int64_t>(i));
     }
   });
   reasons.materials += r_mat, reasons.manifold += r_man, reasons.interface_disk += r_int;
   reasons.edges += r_edge, reasons.faces += r_face, reasons.cycle += r_cyc;
+}
+
+std::vector<char> carry_voxel_flags(const LinearTree<3>& before, const std::vector<char>& flags, const LinearTree<3>& after) {
+  std::vector<char> out(after.size(), 0);
+  // Both trees are in key order and a key is the anchor's: one merge.
+  std::size_t j = 0;
+  for (std::size_t i = 0; i < after.size(); ++i) {
+    while (j < before.size() && before.keys[j] < after.keys[i]) ++j;
+    if (j < before.size() && before.keys[j] == after.keys[i] && before.levels[j] == after.levels[i]) out[i] = flags[j];
+  }
+  return out;
 }
 
 Analysis analyse(const LinearTree<3>& t, const RootedGrid<3>& g, const octree::LabelPyramid<3>& pyramid, bool check_leaves) {

@@ -103,9 +103,19 @@ Analysis analyse(const LinearTree<3>& tree, const RootedGrid<3>& grid, const oct
 // Incremental analysis: the conditions of the listed leaves only, computed from
 // probes around each leaf (no global skeleton). Leaves to split are marked in
 // `split` (a failing shared face marks the leaves as small as it on both sides).
+// `voxels_ok` (optional, one flag per leaf) remembers across rounds which
+// leaves passed the conditions on their own voxels alone (the image faces in
+// the closed leaf form one disk; each material of a two-material leaf is one
+// component with χ = 1): they are skipped there, and leaves that pass get
+// their flag set. carry_voxel_flags moves the flags to a refined tree.
 void analyse_leaves(const LinearTree<3>& tree, const RootedGrid<3>& grid, const octree::LabelPyramid<3>& pyramid,
                     const std::vector<LabelSet>& labels,
-                    const std::vector<std::uint32_t>& leaves, std::vector<char>& split, SplitReasons& reasons);
+                    const std::vector<std::uint32_t>& leaves, std::vector<char>& split, SplitReasons& reasons,
+                    std::vector<char>* voxels_ok = nullptr);
+
+// The flags of `before`'s leaves on `after`'s: a leaf keeps its flag when the
+// same cube (anchor and level) is a leaf of both, else it gets 0.
+std::vector<char> carry_voxel_flags(const LinearTree<3>& before, const std::vector<char>& flags, const LinearTree<3>& after);
 
 // The surface sectors of leaf i: for each of its faces' minimal faces, the fan
 // triangles (face centre, v, w) in half-voxel lattice coordinates, with the

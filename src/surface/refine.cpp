@@ -258,8 +258,10 @@ Refined refine(const IsoGrid<3>& grid, const RefineOptions& opt) {
   std::vector<std::uint32_t> active(rf.tree.size());
   for (std::size_t i = 0; i < active.size(); ++i) active[i] = static_cast<std::uint32_t>(i);
   double t_split = 0;
+  std::vector<char> voxels_ok(rf.tree.size(), 0);  // per leaf: passed its voxel-only conditions
   auto split_and_balance = [&](const std::vector<char>& split) {
     const double ts = now();
+    const octree::LinearTree<3> before = rf.tree;
     std::vector<char> fresh;
     fresh.reserve(rf.tree.size());
     for (std::size_t i = 0; i < rf.tree.size(); ++i) {
@@ -271,6 +273,7 @@ Refined refine(const IsoGrid<3>& grid, const RefineOptions& opt) {
     rf.tree = octree::split_leaves(rf.tree, split);
     rf.stats.balance_splits += static_cast<std::int64_t>(octree::balance_after_split(rf.tree, fresh));
     active = active_from(rf.tree, fresh);
+    voxels_ok = carry_voxel_flags(before, voxels_ok, rf.tree);
     t_split += now() - ts;
   };
   for (rf.stats.rounds = 1; rf.stats.rounds <= opt.max_rounds; ++rf.stats.rounds) {
@@ -279,7 +282,7 @@ Refined refine(const IsoGrid<3>& grid, const RefineOptions& opt) {
     const auto ls = labels_of(rf.tree, pyramid);
     std::vector<char> split(rf.tree.size(), 0);
     SplitReasons r;
-    analyse_leaves(rf.tree, rf.rooted, pyramid, ls, active, split, r);
+    analyse_leaves(rf.tree, rf.rooted, pyramid, ls, active, split, r, &voxels_ok);
     t_analysis += now() - t;
     auto& acc = rf.stats.reasons;
     acc.materials += r.materials, acc.manifold += r.manifold, acc.interface_disk += r.interface_disk;
