@@ -120,3 +120,81 @@ TEST(RefineAnalysis, VoxelFlagsFollowTheUnchangedLeaves) {
   }
   EXPECT_EQ(kept, 5);  // 8 leaves, two split, one without its flag
 }
+
+namespace {
+void expect_same_analysis(const surface::Analysis& x, const surface::Analysis& y, const std::string& what) {
+  ASSERT_EQ(x.faces.size(), y.faces.size()) << what;
+  for (std::size_t k = 0; k < x.faces.size(); ++k) {
+    const auto &f = x.faces[k], &h = y.faces[k];
+    ASSERT_TRUE(f.axis == h.axis && f.anchor == h.anchor && f.size == h.size && f.below == h.below && f.above == h.above)
+        << what << ": face " << k;
+    const auto &i = x.face_info[k], &j = y.face_info[k];
+    ASSERT_TRUE(i.ok == j.ok && i.mid == j.mid && i.piece == j.piece && i.runs == j.runs) << what << ": face info " << k;
+  }
+  ASSERT_EQ(x.edges.size(), y.edges.size()) << what;
+  for (std::size_t k = 0; k < x.edges.size(); ++k) {
+    const auto &e = x.edges[k], &h = y.edges[k];
+    ASSERT_TRUE(e.axis == h.axis && e.anchor == h.anchor && e.length == h.length && e.around == h.around &&
+                e.full_in_all == h.full_in_all)
+        << what << ": edge " << k;
+    ASSERT_TRUE(x.edge_info[k].midpoint == y.edge_info[k].midpoint && x.edge_info[k].ok == y.edge_info[k].ok) << what << ": edge info " << k;
+    ASSERT_EQ(x.find_edge(surface::element_key(e.axis, e.anchor, e.length)), static_cast<std::int64_t>(k)) << what;
+  }
+  EXPECT_EQ(x.leaf_face_offsets, y.leaf_face_offsets) << what;
+  EXPECT_EQ(x.leaf_faces, y.leaf_faces) << what;
+  EXPECT_EQ(x.split, y.split) << what;
+  ASSERT_EQ(x.leaf_labels.size(), y.leaf_labels.size()) << what;
+  for (std::size_t i = 0; i < x.leaf_labels.size(); ++i)
+    ASSERT_TRUE(x.leaf_labels[i].n == y.leaf_labels[i].n && x.leaf_labels[i].a == y.leaf_labels[i].a &&
+                x.leaf_labels[i].b == y.leaf_labels[i].b)
+        << what << ": leaf " << i;
+}
+}  // namespace
+
+// After splits (fidelity's, then a round's), the refinement updates the last
+// full analysis instead of redoing it: the update must equal a full analysis
+// of the new tree, element by element, also when updated twice in a row.
+TEST(RefineAnalysis, UpdatedAnalysisEqualsTheFullOne) {
+  std::vector<std::pair<Image3, std::string>> images;
+  for (const auto& p : phantom_catalogue()) {
+    if (p.dim != 3) continue;
+    auto im = make_phantom(p.name, 24);
+    ASSERT_TRUE(im.ok());
+    images.emplace_back(std::get<Image3>(im.value()), p.name);
+  }
+  for (unsigned trial = 0; trial < 6; ++trial)
+    images.emplace_back(random_bumps(500 + trial, 20, 2 + static_cast<int>(trial % 3)), "random " + std::to_string(trial));
+  std::mt19937 rng(11);
+  std::size_t kept_faces = 0, updates = 0;
+  for (const auto& [im, name] : images) {
+    const IsoGrid<3> iso = make_iso_grid(im);
+    SurfaceOptions so;
+    so.h_im = so.h_mi = 2.0;
+    const surface::RefineOptions ro = surface::refine_options(so, iso);
+    const surface::Refined rf = surface::refine(iso, ro);
+    const octree::LabelPyramid<3> pyramid(rf.rooted, rf.tree.root_level);
+    octree::LinearTree<3> tree = rf.tree;
+    surface::Analysis an = surface::analyse(tree, rf.rooted, pyramid, false);
+    for (int step = 0; step < 2; ++step) {
+      // Split a few leaves (from none to about one in twelve), then balance.
+      const unsigned every = step == 0 ? 12 : 40;
+      std::vector<char> split(tree.size(), 0);
+      for (auto& c : split) c = rng() % every == 0;
+      std::vector<char> fresh;
+      for (std::size_t i = 0; i < tree.size(); ++i)
+        for (int c = 0; c < (split[i] && tree.levels[i] > 0 ? 8 : 1); ++c) fresh.push_back(split[i] && tree.levels[i] > 0);
+      octree::LinearTree<3> next = octree::split_leaves(tree, split);
+      octree::balance_after_split(next, fresh);
+      ASSERT_TRUE(octree::is_balanced(next));
+      const std::size_t before_faces = an.faces.size();
+      an = surface::update_analysis(tree, std::move(an), next, rf.rooted, pyramid);
+      tree = std::move(next);
+      const surface::Analysis full = surface::analyse(tree, rf.rooted, pyramid, false);
+      expect_same_analysis(an, full, name + " step " + std::to_string(step));
+      kept_faces += std::min(before_faces, full.faces.size());
+      ++updates;
+    }
+  }
+  EXPECT_EQ(updates, 2 * images.size());
+  EXPECT_GT(kept_faces, 0u);
+}

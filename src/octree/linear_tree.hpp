@@ -4,6 +4,7 @@
 // corner) is a multiple of 2^l. This maps directly onto a distributed forest
 // (p4est): a contiguous key range per process.
 #pragma once
+#include <algorithm>
 #include <array>
 #include <cstdint>
 #include <vector>
@@ -63,6 +64,32 @@ std::size_t balance(LinearTree<D>& tree);
 // the balance). `fresh` is updated to the new tree.
 template <int D>
 std::size_t balance_after_split(LinearTree<D>& tree, std::vector<char>& fresh);
+
+// Calls f(k) for every leaf k whose closed cube touches leaf i (i included),
+// in a 2:1 balanced tree (a neighbour is at least half as big).
+template <class F>
+void for_each_touching(const LinearTree<3>& t, std::size_t i, F&& f) {
+  f(i);
+  const auto a = t.anchor(i);
+  const std::int32_t s = t.leaf_size(i);
+  for (int c = 0; c < 27; ++c) {
+    const int d[3] = {c % 3 - 1, (c / 3) % 3 - 1, c / 9 - 1};
+    if (!d[0] && !d[1] && !d[2]) continue;
+    // Probe every half of the adjacent region along the axes where it spans the
+    // leaf (smaller neighbours are half as big).
+    const int n0 = d[0] ? 1 : 2, n1 = d[1] ? 1 : 2, n2 = d[2] ? 1 : 2;
+    for (int z = 0; z < n2; ++z)
+      for (int y = 0; y < n1; ++y)
+        for (int x = 0; x < n0; ++x) {
+          const int h[3] = {x, y, z};
+          Point<3> p{};
+          for (int k = 0; k < 3; ++k)
+            p[k] = d[k] < 0 ? a[k] - 1 : (d[k] > 0 ? a[k] + s : a[k] + h[k] * std::max(1, s / 2));
+          const std::int64_t n = t.find_near_or_none(p, i);
+          if (n >= 0) f(static_cast<std::size_t>(n));
+        }
+  }
+}
 
 // True when the tree is 2:1 balanced (for tests).
 template <int D>

@@ -1,5 +1,6 @@
 #include "surface/analysis.hpp"
 
+#include <tbb/combinable.h>
 #include <tbb/parallel_for.h>
 
 #include <algorithm>
@@ -83,6 +84,14 @@ struct FaceGeom {
   static constexpr int dir[4][2] = {{1, 0}, {0, 1}, {-1, 0}, {0, -1}};
 };
 
+// A failed face splits the leaves beside it that are as small as it (one-voxel
+// faces are always representable: none).
+void mark_face_leaves(const MinFace<3>& f, const LinearTree<3>& t, std::vector<char>& split) {
+  if (f.size == 1) return;
+  for (std::int64_t l : {f.below, f.above})
+    if (l >= 0 && t.leaf_size(static_cast<std::size_t>(l)) == f.size) mark(split, l);
+}
+
 // side(axis, lower end, length) -> (the side is one minimal edge, it has a midpoint vertex)
 template <class Side>
 FaceInfo analyse_face(const MinFace<3>& f, const LinearTree<3>& t, const RootedGrid<3>& g,
@@ -121,11 +130,7 @@ FaceInfo analyse_face(const MinFace<3>& f, const LinearTree<3>& t, const RootedG
   auto fail = [&] {
     info.ok = false;
     ++reason;
-    if (s == 1) return;  // a one-voxel face is always representable
-    const std::int32_t sb = f.below >= 0 ? t.leaf_size(static_cast<std::size_t>(f.below)) : 0;
-    const std::int32_t sa = f.above >= 0 ? t.leaf_size(static_cast<std::size_t>(f.above)) : 0;
-    if (sb == s) mark(split, f.below);
-    if (sa == s) mark(split, f.above);
+    mark_face_leaves(f, t, split);
   };
   // The sector over each piece of the perimeter takes a pixel's pair type: a
   // piece ending at an edge midpoint takes the pixel at its corner end (the
@@ -689,19 +694,10 @@ std::vector<char> carry_voxel_flags(const LinearTree<3>& before, const std::vect
   return out;
 }
 
-Analysis analyse(const LinearTree<3>& t, const RootedGrid<3>& g, const octree::LabelPyramid<3>& pyramid, bool check_leaves) {
-  Analysis an;
-  auto clock = [] { return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count(); };
-  const double t0 = clock();
-  const std::size_t n = t.size();
-  an.leaf_labels.resize(n);
-  an.split.assign(n, 0);
-  tbb::parallel_for(std::size_t(0), n, [&](std::size_t i) { an.leaf_labels[i] = pyramid.query(t.anchor(i), t.levels[i]); });
-  const double ta = clock();
-  an.faces = minimal_faces(t);
-  const double tb = clock();
-  an.edges = minimal_edges(t);
-  const double tc = clock();
+namespace {
+
+// The per-leaf face rows and the edge index, from an.faces and an.edges.
+void index_elements(Analysis& an, std::size_t n) {
   an.leaf_face_offsets.assign(n + 1, 0);
   for (const auto& f : an.faces)
     for (std::int64_t l : {f.below, f.above})
@@ -714,22 +710,31 @@ Analysis analyse(const LinearTree<3>& t, const RootedGrid<3>& g, const octree::L
       for (std::int64_t l : {an.faces[k].below, an.faces[k].above})
         if (l >= 0) an.leaf_faces[static_cast<std::size_t>(fill[static_cast<std::size_t>(l)]++)] = static_cast<std::int32_t>(k);
   }
-  const double td = clock();
+  an.edge_index = {};
   an.edge_index.reserve(an.edges.size());
   for (std::size_t k = 0; k < an.edges.size(); ++k) {
     bool added = false;
     an.edge_index.find_or_add(element_key(an.edges[k].axis, an.edges[k].anchor, an.edges[k].length), static_cast<std::int32_t>(k), added);
   }
+}
 
-  const double t1 = clock();
-  if (std::getenv("HORD_DEBUG")) std::fprintf(stderr, "  skeleton: labels %.2f faces %.2f edges %.2f leaf faces %.2f edge index %.2f\n", ta - t0, tb - ta, tc - tb, td - tc, t1 - td);
-  std::atomic<std::int64_t> r_mat{0}, r_man{0}, r_int{0}, r_edge{0}, r_face{0}, r_cyc{0};
+// Leaf labels and the leaves of three or more materials marked.
+void label_leaves(Analysis& an, const LinearTree<3>& t, const octree::LabelPyramid<3>& pyramid, std::atomic<std::int64_t>& r_mat) {
+  const std::size_t n = t.size();
+  an.leaf_labels.resize(n);
+  an.split.assign(n, 0);
+  tbb::parallel_for(std::size_t(0), n, [&](std::size_t i) { an.leaf_labels[i] = pyramid.query(t.anchor(i), t.levels[i]); });
   for (std::size_t i = 0; i < n; ++i)
     if (an.leaf_labels[i].n >= 3) an.split[i] = 1, ++r_mat;
+}
 
+// The edges' then the faces' analysis (a face reads its sides' edges): every
+// one, or only those flagged in redo_edge / redo_face.
+void analyse_elements(Analysis& an, const LinearTree<3>& t, const RootedGrid<3>& g, const std::vector<char>* redo_edge,
+                      const std::vector<char>* redo_face, std::atomic<std::int64_t>& r_edge, std::atomic<std::int64_t>& r_face) {
   an.edge_info.resize(an.edges.size());
   tbb::parallel_for(std::size_t(0), an.edges.size(), [&](std::size_t k) {
-    an.edge_info[k] = analyse_edge(an.edges[k], t, g, an.leaf_labels, an.split, r_edge);
+    if (!redo_edge || (*redo_edge)[k]) an.edge_info[k] = analyse_edge(an.edges[k], t, g, an.leaf_labels, an.split, r_edge);
   });
   an.face_info.resize(an.faces.size());
   auto global_side = [&](int axis, const Point<3>& lo, std::int32_t len) {
@@ -738,8 +743,55 @@ Analysis analyse(const LinearTree<3>& t, const RootedGrid<3>& g, const octree::L
     return std::make_pair(true, an.edge_info[static_cast<std::size_t>(e)].midpoint);
   };
   tbb::parallel_for(std::size_t(0), an.faces.size(), [&](std::size_t k) {
-    an.face_info[k] = analyse_face(an.faces[k], t, g, an.leaf_labels, global_side, an.split, r_face);
+    if (!redo_face || (*redo_face)[k]) an.face_info[k] = analyse_face(an.faces[k], t, g, an.leaf_labels, global_side, an.split, r_face);
   });
+}
+
+// Merges `extra` (sorted) into the sorted prefix of `items` (same order) in
+// place, from the back; `info` moves along with `items`, the extra ones get
+// default info, and `redo` (aligned with the result) flags them.
+template <class T, class Info, class Less>
+void merge_in(std::vector<T>& items, std::vector<Info>& info, std::vector<char>& redo, std::vector<T>& extra, Less less) {
+  std::size_t i = items.size(), j = extra.size(), k = items.size() + extra.size();
+  items.resize(k);
+  info.resize(k);
+  redo.resize(k);
+  while (j > 0) {
+    --k;
+    if (i > 0 && less(extra[j - 1], items[i - 1])) {
+      --i;
+      items[k] = items[i], info[k] = info[i], redo[k] = redo[i];
+    } else {
+      --j;
+      items[k] = extra[j], info[k] = Info{}, redo[k] = 1;
+    }
+  }
+}
+
+template <class T>
+bool by_axis_anchor(const T& x, const T& y) {
+  if (x.axis != y.axis) return x.axis < y.axis;
+  return x.anchor < y.anchor;
+}
+
+}  // namespace
+
+Analysis analyse(const LinearTree<3>& t, const RootedGrid<3>& g, const octree::LabelPyramid<3>& pyramid, bool check_leaves) {
+  Analysis an;
+  auto clock = [] { return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count(); };
+  const double t0 = clock();
+  const std::size_t n = t.size();
+  std::atomic<std::int64_t> r_mat{0}, r_man{0}, r_int{0}, r_edge{0}, r_face{0}, r_cyc{0};
+  label_leaves(an, t, pyramid, r_mat);
+  const double ta = clock();
+  an.faces = minimal_faces(t);
+  const double tb = clock();
+  an.edges = minimal_edges(t);
+  const double tc = clock();
+  index_elements(an, n);
+  const double t1 = clock();
+  if (std::getenv("HORD_DEBUG")) std::fprintf(stderr, "  skeleton: labels %.2f faces %.2f edges %.2f index %.2f\n", ta - t0, tb - ta, tc - tb, t1 - tc);
+  analyse_elements(an, t, g, nullptr, nullptr, r_edge, r_face);
   const double t2 = clock();
   if (check_leaves) tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 16), [&](const auto& r) {
     for (std::size_t i = r.begin(); i != r.end(); ++i) {
@@ -755,6 +807,107 @@ Analysis analyse(const LinearTree<3>& t, const RootedGrid<3>& g, const octree::L
   });
   an.reasons = {r_mat, r_man, r_int, r_edge, r_face, r_cyc};
   if (std::getenv("HORD_DEBUG")) std::fprintf(stderr, "  analyse: skeleton %.2fs, edges+faces %.2fs, leaves %.2fs\n", t1 - t0, t2 - t1, clock() - t2);
+  return an;
+}
+
+Analysis update_analysis(const LinearTree<3>& before, Analysis&& an, const LinearTree<3>& t, const RootedGrid<3>& g,
+                         const octree::LabelPyramid<3>& pyramid) {
+  const std::size_t n = t.size();
+  // Old leaf -> new leaf, or kGone when it was split since (trees only refine).
+  constexpr std::int64_t kGone = -2;
+  std::vector<std::int64_t> to_new(before.size(), kGone);
+  std::vector<char> is_new(n, 1);
+  for (std::size_t i = 0, j = 0; i < n; ++i) {
+    while (j < before.size() && before.keys[j] < t.keys[i]) ++j;
+    if (j < before.size() && before.keys[j] == t.keys[i] && before.levels[j] == t.levels[i])
+      to_new[j] = static_cast<std::int64_t>(i), is_new[i] = 0;
+  }
+  // Leaves whose faces' and edges' analysis may change: the new ones and every
+  // leaf touching one (an element's sides and its around leaves all touch it).
+  std::vector<char> near(n, 0);
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 1024), [&](const auto& r) {
+    for (std::size_t i = r.begin(); i != r.end(); ++i)
+      if (is_new[i]) octree::for_each_touching(t, i, [&](std::size_t k) { __atomic_store_n(&near[k], 1, __ATOMIC_RELAXED); });
+  });
+  std::vector<std::uint32_t> near_list;
+  for (std::size_t i = 0; i < n; ++i)
+    if (near[i]) near_list.push_back(static_cast<std::uint32_t>(i));
+  auto remap = [&](std::int64_t l) { return l < 0 ? l : to_new[static_cast<std::size_t>(l)]; };
+  auto fresh_leaf = [&](std::int64_t l) { return l >= 0 && is_new[static_cast<std::size_t>(l)]; };
+  auto near_leaf = [&](std::int64_t l) { return l >= 0 && near[static_cast<std::size_t>(l)]; };
+  // Faces: those between two old leaves (or an old leaf and the outside) stay,
+  // renumbered, and keep their analysis unless a leaf beside them is near; the
+  // others have a new leaf beside them and come from their owners, which touch it.
+  std::vector<char> redo_face;
+  {
+    std::size_t m = 0;
+    for (std::size_t k = 0; k < an.faces.size(); ++k) {
+      MinFace<3> f = an.faces[k];
+      f.below = remap(f.below), f.above = remap(f.above);
+      if (f.below == kGone || f.above == kGone) continue;
+      an.faces[m] = f, an.face_info[m] = an.face_info[k];
+      redo_face.push_back(near_leaf(f.below) || near_leaf(f.above));
+      ++m;
+    }
+    an.faces.resize(m), an.face_info.resize(m);
+    tbb::combinable<std::vector<MinFace<3>>> local;
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, near_list.size(), 256), [&](const auto& r) {
+      auto& out = local.local();
+      std::vector<MinFace<3>> mine;
+      for (std::size_t q = r.begin(); q != r.end(); ++q) {
+        mine.clear();
+        owned_min_faces(t, near_list[q], mine);
+        for (const auto& f : mine)
+          if (fresh_leaf(f.below) || fresh_leaf(f.above)) out.push_back(f);
+      }
+    });
+    std::vector<MinFace<3>> extra;
+    local.combine_each([&](std::vector<MinFace<3>>& f) { extra.insert(extra.end(), f.begin(), f.end()); });
+    std::sort(extra.begin(), extra.end(), by_axis_anchor<MinFace<3>>);
+    merge_in(an.faces, an.face_info, redo_face, extra, by_axis_anchor<MinFace<3>>);
+  }
+  // Edges: those with only old leaves around stay, renumbered, with their
+  // analysis (it reads only those leaves); the others come from their owners.
+  std::vector<char> redo_edge;
+  {
+    std::size_t m = 0;
+    for (std::size_t k = 0; k < an.edges.size(); ++k) {
+      MinEdge e = an.edges[k];
+      bool gone = false;
+      for (auto& l : e.around) l = remap(l), gone |= l == kGone;
+      if (gone) continue;
+      an.edges[m] = e, an.edge_info[m] = an.edge_info[k];
+      redo_edge.push_back(0);
+      ++m;
+    }
+    an.edges.resize(m), an.edge_info.resize(m);
+    tbb::combinable<std::vector<MinEdge>> local;
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, near_list.size(), 256), [&](const auto& r) {
+      auto& out = local.local();
+      std::vector<MinEdge> mine;
+      for (std::size_t q = r.begin(); q != r.end(); ++q) {
+        mine.clear();
+        owned_min_edges(t, near_list[q], mine);
+        for (const auto& e : mine)
+          if (std::any_of(e.around.begin(), e.around.end(), fresh_leaf)) out.push_back(e);
+      }
+    });
+    std::vector<MinEdge> extra;
+    local.combine_each([&](std::vector<MinEdge>& e) { extra.insert(extra.end(), e.begin(), e.end()); });
+    std::sort(extra.begin(), extra.end(), by_axis_anchor<MinEdge>);
+    merge_in(an.edges, an.edge_info, redo_edge, extra, by_axis_anchor<MinEdge>);
+  }
+  std::atomic<std::int64_t> r_mat{0}, r_edge{0}, r_face{0};
+  label_leaves(an, t, pyramid, r_mat);
+  index_elements(an, n);
+  analyse_elements(an, t, g, &redo_edge, &redo_face, r_edge, r_face);
+  // A kept face that failed marks its leaves again, as analyse_face does.
+  for (std::size_t k = 0; k < an.faces.size(); ++k) {
+    if (redo_face[k] || an.face_info[k].ok) continue;
+    ++r_face;
+    mark_face_leaves(an.faces[k], t, an.split);
+  }
+  an.reasons = {r_mat, 0, 0, r_edge, r_face, 0};
   return an;
 }
 

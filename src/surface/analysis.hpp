@@ -100,6 +100,15 @@ std::uint64_t element_key(int axis, const Point<3>& anchor, std::int32_t size);
 Analysis analyse(const LinearTree<3>& tree, const RootedGrid<3>& grid, const octree::LabelPyramid<3>& pyramid,
                  bool leaf_conditions = true);
 
+// The analysis of `tree` without the leaf conditions (what analyse(tree, grid,
+// pyramid, false) gives: tested), from `an`, that of `before`, of which `tree`
+// is a refinement (leaves split, none merged). Faces and edges whose leaves
+// are all unchanged are kept and renumbered; only those beside (around) a new
+// leaf, or beside a leaf touching one, are analysed again. `reasons` counts
+// only the elements analysed again.
+Analysis update_analysis(const LinearTree<3>& before, Analysis&& an, const LinearTree<3>& tree, const RootedGrid<3>& grid,
+                         const octree::LabelPyramid<3>& pyramid);
+
 // Incremental analysis: the conditions of the listed leaves only, computed from
 // probes around each leaf (no global skeleton). Leaves to split are marked in
 // `split` (a failing shared face marks the leaves as small as it on both sides).

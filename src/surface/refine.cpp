@@ -62,37 +62,12 @@ FidelityVerdict fidelity_splits(const Refined& rf, const detail::FidelityReferen
 
 namespace {
 
-// Calls f(k) for every leaf k whose closed cube touches leaf i (i included).
-template <class F>
-void for_each_touching(const LinearTree<3>& t, std::size_t i, F&& f) {
-  f(i);
-  const auto a = t.anchor(i);
-  const std::int32_t s = t.leaf_size(i);
-  for (int c = 0; c < 27; ++c) {
-    const int d[3] = {c % 3 - 1, (c / 3) % 3 - 1, c / 9 - 1};
-    if (!d[0] && !d[1] && !d[2]) continue;
-    // Probe every half of the adjacent region along the axes where it spans the
-    // leaf (smaller neighbours are half as big).
-    const int n0 = d[0] ? 1 : 2, n1 = d[1] ? 1 : 2, n2 = d[2] ? 1 : 2;
-    for (int z = 0; z < n2; ++z)
-      for (int y = 0; y < n1; ++y)
-        for (int x = 0; x < n0; ++x) {
-          const int h[3] = {x, y, z};
-          octree::Point<3> p{};
-          for (int k = 0; k < 3; ++k)
-            p[k] = d[k] < 0 ? a[k] - 1 : (d[k] > 0 ? a[k] + s : a[k] + h[k] * std::max(1, s / 2));
-          const std::int64_t n = t.find_near_or_none(p, i);
-          if (n >= 0) f(static_cast<std::size_t>(n));
-        }
-  }
-}
-
 std::vector<std::uint32_t> active_from(const LinearTree<3>& now, const std::vector<char>& fresh) {
   std::vector<char> act(now.size(), 0);
   // In parallel: every writer stores the same 1, atomically.
   tbb::parallel_for(tbb::blocked_range<std::size_t>(0, now.size(), 1024), [&](const auto& r) {
     for (std::size_t i = r.begin(); i != r.end(); ++i)
-      if (fresh[i]) for_each_touching(now, i, [&](std::size_t k) { __atomic_store_n(&act[k], 1, __ATOMIC_RELAXED); });
+      if (fresh[i]) octree::for_each_touching(now, i, [&](std::size_t k) { __atomic_store_n(&act[k], 1, __ATOMIC_RELAXED); });
   });
   std::vector<std::uint32_t> out;
   for (std::size_t i = 0; i < now.size(); ++i)
@@ -259,6 +234,7 @@ Refined refine(const IsoGrid<3>& grid, const RefineOptions& opt) {
   for (std::size_t i = 0; i < active.size(); ++i) active[i] = static_cast<std::uint32_t>(i);
   double t_split = 0;
   std::vector<char> voxels_ok(rf.tree.size(), 0);  // per leaf: passed its voxel-only conditions
+  octree::LinearTree<3> analysed_tree;  // the tree of rf.analysis
   auto split_and_balance = [&](const std::vector<char>& split) {
     const double ts = now();
     const octree::LinearTree<3> before = rf.tree;
@@ -302,7 +278,13 @@ Refined refine(const IsoGrid<3>& grid, const RefineOptions& opt) {
     // minimal edges and faces builds the surface, and must agree. HORD_DEBUG
     // also repeats the leaf conditions on the whole tree.
     t = now();
-    rf.analysis = analyse(rf.tree, rf.rooted, pyramid, std::getenv("HORD_DEBUG") != nullptr);
+    // After the first, the last full analysis is updated where the tree changed
+    // (HORD_DEBUG: analysed in full, with every leaf's conditions again).
+    if (analysed_tree.size() && !std::getenv("HORD_DEBUG"))
+      rf.analysis = update_analysis(analysed_tree, std::move(rf.analysis), rf.tree, rf.rooted, pyramid);
+    else
+      rf.analysis = analyse(rf.tree, rf.rooted, pyramid, std::getenv("HORD_DEBUG") != nullptr);
+    analysed_tree = rf.tree;
     t_analysis += now() - t;
     debug_memory("full analysis");
     if (rf.analysis.splits()) {

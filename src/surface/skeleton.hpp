@@ -33,9 +33,17 @@ struct MinEdge {
   bool full_in_all = true;  // a full edge of every leaf around it
 };
 
+// Both sorted by (axis, anchor), which is unique among minimal faces (edges).
 template <int D>
 std::vector<MinFace<D>> minimal_faces(const LinearTree<D>& tree);
 
 std::vector<MinEdge> minimal_edges(const LinearTree<3>& tree);
+
+// The minimal faces (edges) leaf i owns, appended to out: each one has exactly
+// one owner among the leaves beside (around) it, so over all leaves these are
+// the lists above, unsorted.
+template <int D>
+void owned_min_faces(const LinearTree<D>& tree, std::size_t i, std::vector<MinFace<D>>& out);
+void owned_min_edges(const LinearTree<3>& tree, std::size_t i, std::vector<MinEdge>& out);
 
 }  // namespace hord::surface
