@@ -177,11 +177,13 @@ FaceInfo analyse_face(const MinFace<3>& f, const LinearTree<3>& t, const RootedG
     // Per pixel of the face: the group of the label continuing through it, or -1.
     thread_local std::vector<std::int32_t> image_groups;
     image_groups.assign(static_cast<std::size_t>(s) * static_cast<std::size_t>(s), -1);
+    std::int64_t through_pixels = 0;
     for (std::int32_t v = 0; v < s; ++v)
       for (std::int32_t u = 0; u < s; ++u) {
         const PairType ty = type_at(u, v);
         if (pair_below(ty) != pair_above(ty)) continue;
         image_groups[static_cast<std::size_t>(u + s * v)] = group_of(pair_below(ty));
+        ++through_pixels;
       }
     // The coarse sectors, in half-voxel units on the face: centre (s, s).
     const FaceFan fan = face_fan(f, info);
@@ -203,6 +205,10 @@ FaceInfo analyse_face(const MinFace<3>& f, const LinearTree<3>& t, const RootedG
       fail();
       return info;
     }
+    if (groups == 0) return info;  // no material continues through the face
+    // One material through every pixel and every sector: both are the whole
+    // (closed) face, one disk. The common case, without the invariants.
+    if (groups == 1 && through_pixels == std::int64_t(s) * s && coarse_cells.size() == m) return info;
     const auto ii = detail::pixel_invariants(image_groups, s, s, groups);
     const auto ci = detail::complex_invariants<3>(std::move(coarse_cells), groups);
     for (std::int32_t g2 = 0; g2 < groups; ++g2)
