@@ -251,9 +251,11 @@ const std::array<int, 256> kEulerContribution8 = [] {
 
 // The image inside the closed leaf against the coarse structure of the leaf:
 // the single manifold condition, each material connected with χ 1 (the coarse
-// cone is), and per label pair the same interface components and χ.
+// cone is), and per label pair the same interface components and χ. `cycle`:
+// a two-material leaf's interface cycle on its surface (surface_cycle_ok's).
 bool leaf_conditions(const LinearTree<3>& t, std::size_t i, const RootedGrid<3>& g, const octree::LabelPyramid<3>& pyramid,
-                     const LabelSet& ls, const std::vector<Sector>& sectors, std::atomic<std::int64_t>& manifold,
+                     const LabelSet& ls, const std::vector<Sector>& sectors,
+                     const std::vector<std::pair<Lattice<3>, Lattice<3>>>& cycle, std::atomic<std::int64_t>& manifold,
                      std::atomic<std::int64_t>& local_topology, char* voxels_ok = nullptr) {
   const bool voxels_known = voxels_ok && *voxels_ok;
   using detail::GroupedCell;
@@ -391,12 +393,8 @@ bool leaf_conditions(const LinearTree<3>& t, std::size_t i, const RootedGrid<3>&
     if (sc.label != sc.other)
       coarse_pairs[{std::min(sc.label, sc.other), std::max(sc.label, sc.other)}].push_back({pack(sc.centre), pack(sc.v), pack(sc.w)});
   if (ls.n == 2)
-    for (const auto& e : sector_edges(sectors, nullptr)) {
-      const auto& x = sectors[static_cast<std::size_t>(e.s0)];
-      const auto& y = sectors[static_cast<std::size_t>(e.s1)];
-      if (x.label != y.label)
-        coarse_pairs[{std::min(x.label, y.label), std::max(x.label, y.label)}].push_back({pack(C), pack(e.a), pack(e.b)});
-    }
+    for (const auto& [ea, eb] : cycle)  // the interface: the cone from the centre over the cycle
+      coarse_pairs[{ls.a, ls.b}].push_back({pack(C), pack(ea), pack(eb)});
   if (image_pairs.size() != coarse_pairs.size()) {
     ++local_topology;
     return false;
@@ -425,7 +423,7 @@ bool leaf_conditions(const LinearTree<3>& t, std::size_t i, const RootedGrid<3>&
 
 // One connected region per material on the leaf's surface, separated by a
 // single simple cycle.
-bool surface_cycle_ok(const std::vector<Sector>& sec, const LabelSet& ls) {
+bool surface_cycle_ok(const std::vector<Sector>& sec, const LabelSet& ls, std::vector<std::pair<Lattice<3>, Lattice<3>>>* cycle_out) {
   if (ls.n != 2) return true;
   bool has_a = false, has_b = false;
   for (const auto& t : sec) has_a |= t.label == ls.a, has_b |= t.label == ls.b;
@@ -467,6 +465,7 @@ bool surface_cycle_ok(const std::vector<Sector>& sec, const LabelSet& ls) {
   for (const auto& [x, y] : cycle) cu.unite(id(x), id(y));
   for (std::size_t k = 1; k < vs.size(); ++k)
     if (cu.find(static_cast<int>(k)) != cu.find(0)) return false;
+  if (cycle_out) *cycle_out = std::move(cycle);
   return true;
 }
 
@@ -676,12 +675,13 @@ void analyse_leaves(const LinearTree<3>& t, const RootedGrid<3>& g, const octree
         append_sectors(f, info, i, sectors);
       }
       if (!faces_ok) continue;  // the failing face marked its leaves
-      if (ls[i].n == 2 && !surface_cycle_ok(sectors, ls[i])) {
+      std::vector<std::pair<Lattice<3>, Lattice<3>>> cycle;
+      if (ls[i].n == 2 && !surface_cycle_ok(sectors, ls[i], &cycle)) {
         ++r_cyc;
         mark(split, static_cast<std::int64_t>(i));
         continue;
       }
-      if (!leaf_conditions(t, i, g, pyramid, ls[i], sectors, r_man, r_int, voxels_ok ? &(*voxels_ok)[i] : nullptr))
+      if (!leaf_conditions(t, i, g, pyramid, ls[i], sectors, cycle, r_man, r_int, voxels_ok ? &(*voxels_ok)[i] : nullptr))
         mark(split, static_cast<std::int64_t>(i));
     }
   });
@@ -803,12 +803,13 @@ Analysis analyse(const LinearTree<3>& t, const RootedGrid<3>& g, const octree::L
     for (std::size_t i = r.begin(); i != r.end(); ++i) {
       if (t.levels[i] == 0 || an.leaf_labels[i].n >= 3) continue;
       const auto sectors = leaf_sectors(t, an, i);
-      if (an.leaf_labels[i].n == 2 && !surface_cycle_ok(sectors, an.leaf_labels[i])) {
+      std::vector<std::pair<Lattice<3>, Lattice<3>>> cycle;
+      if (an.leaf_labels[i].n == 2 && !surface_cycle_ok(sectors, an.leaf_labels[i], &cycle)) {
         ++r_cyc;
         mark(an.split, static_cast<std::int64_t>(i));
         continue;
       }
-      if (!leaf_conditions(t, i, g, pyramid, an.leaf_labels[i], sectors, r_man, r_int)) mark(an.split, static_cast<std::int64_t>(i));
+      if (!leaf_conditions(t, i, g, pyramid, an.leaf_labels[i], sectors, cycle, r_man, r_int)) mark(an.split, static_cast<std::int64_t>(i));
     }
   });
   an.reasons = {r_mat, r_man, r_int, r_edge, r_face, r_cyc};
