@@ -408,10 +408,14 @@ bool leaf_conditions(const LinearTree<3>& t, std::size_t i, const RootedGrid<3>&
       ++local_topology;
       return false;
     }
-    for (const auto& q : it->second) iq.push_back({gi, q});
+    // One label pair: its faces are all the image faces, one disk (the test
+    // above, now or in an earlier round): one component, χ = 1.
+    if (image_pairs.size() > 1)
+      for (const auto& q : it->second) iq.push_back({gi, q});
     for (const auto& tr : jt->second) ct.push_back({gi, tr});
   }
-  const auto ii = detail::complex_invariants<4>(std::move(iq), gi);
+  const auto ii = image_pairs.size() > 1 ? detail::complex_invariants<4>(std::move(iq), gi)
+                                         : std::vector<ComplexInvariants>{ComplexInvariants{{1}}};
   const auto ci = detail::complex_invariants<3>(std::move(ct), gi);
   for (std::int32_t k = 0; k < gi; ++k)
     if (!(ii[static_cast<std::size_t>(k)] == ci[static_cast<std::size_t>(k)])) {
