@@ -43,6 +43,21 @@ Image3 random_bumps(unsigned seed, int n, int materials) {
   return test::random_balls(rng, n, materials, 7, 1.5);
 }
 
+// The 3D phantoms at `size`, then `trials` random images of `random_size`
+// (seeds from `seed`, two to four materials), with their names.
+std::vector<std::pair<Image3, std::string>> phantoms_and_random(int size, unsigned seed, unsigned trials, int random_size) {
+  std::vector<std::pair<Image3, std::string>> images;
+  for (const auto& p : phantom_catalogue()) {
+    if (p.dim != 3) continue;
+    auto im = make_phantom(p.name, size);
+    EXPECT_TRUE(im.ok()) << p.name;
+    if (im.ok()) images.emplace_back(std::get<Image3>(im.value()), p.name);
+  }
+  for (unsigned trial = 0; trial < trials; ++trial)
+    images.emplace_back(random_bumps(seed + trial, random_size, 2 + static_cast<int>(trial % 3)), "random " + std::to_string(trial));
+  return images;
+}
+
 }  // namespace
 
 TEST(RefineAnalysis, IncrementalLeafConditionsLeaveNothingForTheFullAnalysis) {
@@ -63,15 +78,7 @@ TEST(RefineAnalysis, IncrementalLeafConditionsLeaveNothingForTheFullAnalysisOnRa
 // Fidelity rounds after the first check only what changed (FidelityMemo): the
 // refinement must reach the same tree as when every round checks everything.
 TEST(RefineFidelity, IncrementalRoundsReachTheTreeOfFullRounds) {
-  std::vector<std::pair<Image3, std::string>> images;
-  for (const auto& p : phantom_catalogue()) {
-    if (p.dim != 3) continue;
-    auto im = make_phantom(p.name, 28);
-    ASSERT_TRUE(im.ok());
-    images.emplace_back(std::get<Image3>(im.value()), p.name);
-  }
-  for (unsigned trial = 0; trial < 8; ++trial)
-    images.emplace_back(random_bumps(300 + trial, 24, 2 + static_cast<int>(trial % 3)), "random " + std::to_string(trial));
+  const auto images = phantoms_and_random(28, 300, 8, 24);
   int with_later_rounds = 0;
   for (const auto& [im, name] : images)
     for (double h : {0.5, 1.0, 2.0}) {
@@ -155,15 +162,7 @@ void expect_same_analysis(const surface::Analysis& x, const surface::Analysis& y
 // full analysis instead of redoing it: the update must equal a full analysis
 // of the new tree, element by element, also when updated twice in a row.
 TEST(RefineAnalysis, UpdatedAnalysisEqualsTheFullOne) {
-  std::vector<std::pair<Image3, std::string>> images;
-  for (const auto& p : phantom_catalogue()) {
-    if (p.dim != 3) continue;
-    auto im = make_phantom(p.name, 24);
-    ASSERT_TRUE(im.ok());
-    images.emplace_back(std::get<Image3>(im.value()), p.name);
-  }
-  for (unsigned trial = 0; trial < 6; ++trial)
-    images.emplace_back(random_bumps(500 + trial, 20, 2 + static_cast<int>(trial % 3)), "random " + std::to_string(trial));
+  const auto images = phantoms_and_random(24, 500, 6, 20);
   std::mt19937 rng(11);
   std::size_t kept_faces = 0, updates = 0;
   for (const auto& [im, name] : images) {
