@@ -104,8 +104,8 @@ Analysis analyse(const LinearTree<3>& tree, const RootedGrid<3>& grid, const oct
 // pyramid, false) gives: tested), from `an`, that of `before`, of which `tree`
 // is a refinement (leaves split, none merged). Faces and edges whose leaves
 // are all unchanged are kept and renumbered; only those beside (around) a new
-// leaf, or beside a leaf touching one, are analysed again. `reasons` counts
-// only the elements analysed again.
+// leaf, or beside a leaf touching one, are analysed again; a kept face that
+// failed marks its leaves again, so `split` and `reasons` are the full ones.
 Analysis update_analysis(const LinearTree<3>& before, Analysis&& an, const LinearTree<3>& tree, const RootedGrid<3>& grid,
                          const octree::LabelPyramid<3>& pyramid);
 
@@ -113,10 +113,11 @@ Analysis update_analysis(const LinearTree<3>& before, Analysis&& an, const Linea
 // probes around each leaf (no global skeleton). Leaves to split are marked in
 // `split` (a failing shared face marks the leaves as small as it on both sides).
 // `voxels_ok` (optional, one flag per leaf) remembers across rounds which
-// leaves passed the conditions on their own voxels alone (the image faces in
-// the closed leaf form one disk; each material of a two-material leaf is one
-// component with χ = 1): they are skipped there, and leaves that pass get
-// their flag set. carry_voxel_flags moves the flags to a refined tree.
+// leaves passed the conditions that depend on the image alone, given the
+// leaf's cube (the image faces in the closed leaf, including those against the
+// voxels just outside it, form one disk; each material of a two-material leaf
+// is one component with χ = 1): they are skipped there, and leaves that pass
+// get their flag set. carry_voxel_flags moves the flags to a refined tree.
 void analyse_leaves(const LinearTree<3>& tree, const RootedGrid<3>& grid, const octree::LabelPyramid<3>& pyramid,
                     const std::vector<LabelSet>& labels,
                     const std::vector<std::uint32_t>& leaves, std::vector<char>& split, SplitReasons& reasons,
