@@ -152,6 +152,20 @@ bool is_balanced(const LinearTree<D>& tree) {
 
 template struct LinearTree<2>;
 template struct LinearTree<3>;
+template <int D>
+std::vector<std::int64_t> kept_leaves(const LinearTree<D>& before, const LinearTree<D>& after) {
+  std::vector<std::int64_t> out(before.size(), -1);
+  // Both trees are in key order and a key is the anchor's: one merge.
+  for (std::size_t i = 0, j = 0; i < after.size(); ++i) {
+    while (j < before.size() && before.keys[j] < after.keys[i]) ++j;
+    if (j < before.size() && before.keys[j] == after.keys[i] && before.levels[j] == after.levels[i])
+      out[j] = static_cast<std::int64_t>(i);
+  }
+  return out;
+}
+
+template std::vector<std::int64_t> kept_leaves(const LinearTree<2>&, const LinearTree<2>&);
+template std::vector<std::int64_t> kept_leaves(const LinearTree<3>&, const LinearTree<3>&);
 template LinearTree<2> make_root<2>(int);
 template LinearTree<3> make_root<3>(int);
 template LinearTree<2> split_leaves(const LinearTree<2>&, const std::vector<char>&);

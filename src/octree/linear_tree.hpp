@@ -53,6 +53,11 @@ LinearTree<D> make_root(int root_level);
 template <int D>
 LinearTree<D> split_leaves(const LinearTree<D>& tree, const std::vector<char>& split);
 
+// For each leaf of `before`, its index in `after` when the same cube (anchor
+// and level) is a leaf there too, else -1 (one merge of the two key orders).
+template <int D>
+std::vector<std::int64_t> kept_leaves(const LinearTree<D>& before, const LinearTree<D>& after);
+
 // Splits leaves until any two leaves whose closed cubes touch (across a face,
 // an edge or a corner) differ by at most one level. Returns the number of
 // splits made.

@@ -695,12 +695,9 @@ void analyse_leaves(const LinearTree<3>& t, const RootedGrid<3>& g, const octree
 
 std::vector<char> carry_voxel_flags(const LinearTree<3>& before, const std::vector<char>& flags, const LinearTree<3>& after) {
   std::vector<char> out(after.size(), 0);
-  // Both trees are in key order and a key is the anchor's: one merge.
-  std::size_t j = 0;
-  for (std::size_t i = 0; i < after.size(); ++i) {
-    while (j < before.size() && before.keys[j] < after.keys[i]) ++j;
-    if (j < before.size() && before.keys[j] == after.keys[i] && before.levels[j] == after.levels[i]) out[i] = flags[j];
-  }
+  const std::vector<std::int64_t> kept = octree::kept_leaves(before, after);
+  for (std::size_t j = 0; j < kept.size(); ++j)
+    if (kept[j] >= 0) out[static_cast<std::size_t>(kept[j])] = flags[j];
   return out;
 }
 
@@ -826,12 +823,11 @@ Analysis update_analysis(const LinearTree<3>& before, Analysis&& an, const Linea
   const std::size_t n = t.size();
   // Old leaf -> new leaf, or kGone when it was split since (trees only refine).
   constexpr std::int64_t kGone = -2;
-  std::vector<std::int64_t> to_new(before.size(), kGone);
+  std::vector<std::int64_t> to_new = octree::kept_leaves(before, t);
   std::vector<char> is_new(n, 1);
-  for (std::size_t i = 0, j = 0; i < n; ++i) {
-    while (j < before.size() && before.keys[j] < t.keys[i]) ++j;
-    if (j < before.size() && before.keys[j] == t.keys[i] && before.levels[j] == t.levels[i])
-      to_new[j] = static_cast<std::int64_t>(i), is_new[i] = 0;
+  for (auto& j : to_new) {
+    if (j >= 0) is_new[static_cast<std::size_t>(j)] = 0;
+    else j = kGone;
   }
   // Leaves whose faces' and edges' analysis may change: the new ones and every
   // leaf touching one (an element's sides and its around leaves all touch it).
