@@ -34,18 +34,12 @@ std::array<std::int64_t, 2> edge(const std::array<std::int64_t, K>& v, int e) {
 template <int K>
 std::vector<ComplexInvariants> complex_invariants(std::vector<GroupedCell<K>> cells, std::int32_t num_groups) {
   std::vector<ComplexInvariants> out(static_cast<std::size_t>(num_groups));
-  // Small complexes (a leaf's, a face's: most calls) skip the task scheduler.
-  const bool small = cells.size() < 4096;
-  auto by_group = [](const auto& x, const auto& y) { return x.group < y.group; };
-  if (small)
-    std::sort(cells.begin(), cells.end(), by_group);
-  else
-    tbb::parallel_sort(cells.begin(), cells.end(), by_group);
+  tbb::parallel_sort(cells.begin(), cells.end(), [](const auto& x, const auto& y) { return x.group < y.group; });
   std::vector<std::size_t> start(static_cast<std::size_t>(num_groups) + 1, 0);
   for (const auto& c : cells) ++start[static_cast<std::size_t>(c.group) + 1];
   for (std::size_t g = 0; g < static_cast<std::size_t>(num_groups); ++g) start[g + 1] += start[g];
 
-  auto one_group = [&](std::int32_t g) {
+  tbb::parallel_for(std::int32_t(0), num_groups, [&](std::int32_t g) {
     const std::size_t b = start[static_cast<std::size_t>(g)], e = start[static_cast<std::size_t>(g) + 1];
     if (b == e) return;
     std::vector<std::int64_t> verts;
@@ -93,11 +87,7 @@ std::vector<ComplexInvariants> complex_invariants(std::vector<GroupedCell<K>> ce
     }
     std::sort(chi.begin(), chi.end());
     out[static_cast<std::size_t>(g)].euler = std::move(chi);
-  };
-  if (small)
-    for (std::int32_t g = 0; g < num_groups; ++g) one_group(g);
-  else
-    tbb::parallel_for(std::int32_t(0), num_groups, one_group);
+  });
   return out;
 }
 
