@@ -15,6 +15,7 @@
 #include <iterator>
 #include <map>
 #include <memory>
+#include <numeric>
 #include <numbers>
 #include <random>
 #include <set>
@@ -1148,7 +1149,8 @@ TEST(Embedding, NoFoldRejectsACollapseThatWrapsTheBoundaryAroundAnEdge) {
                 det3(s->pts[0], s->pts[1], s->pts[static_cast<std::size_t>(p6)], s->pts[static_cast<std::size_t>(p7)]),
             0);
   Star a;
-  a.build_tets(*s, p7);
+  FaceScratch fs;
+  a.build(*s, p7, fs);
   EXPECT_FALSE(no_fold(*s, p7, p1, a));
 }
 
@@ -1166,7 +1168,8 @@ TEST(Embedding, NoFoldRejectsABoundaryEdgeTurningByMoreThan2Pi) {
                 det3(s->pts[0], s->pts[1], s->pts[static_cast<std::size_t>(p6)], s->pts[static_cast<std::size_t>(p7)]),
             0);
   Star a;
-  a.build_tets(*s, p7);
+  FaceScratch fs;
+  a.build(*s, p7, fs);
   EXPECT_FALSE(no_fold(*s, p7, b, a));
   // Control: onto P0 = (12,8,0) instead, exactly 2π: the fan closes without overlap.
   EXPECT_TRUE(no_fold(*s, p7, 2, a));
@@ -1177,7 +1180,8 @@ TEST(Embedding, NoFoldAcceptsCollapsesThatKeepTheBoundaryFlat) {
     // P1 -> P0 inside the fan's plane: it then turns by 270° still.
     auto s = fan270();
     Star a;
-    a.build_tets(*s, 3);
+    FaceScratch fs;
+    a.build(*s, 3, fs);
     EXPECT_TRUE(no_fold(*s, 3, 2, a));
   }
   {
@@ -1186,11 +1190,208 @@ TEST(Embedding, NoFoldAcceptsCollapsesThatKeepTheBoundaryFlat) {
     auto s = freudenthal(2, [](int, int, int, int) { return 1; });
     const std::int32_t a = vid(*s, {2, 2, 0}), b = vid(*s, {0, 2, 0});
     Star sa;
-    sa.build_tets(*s, a);
+    FaceScratch fs;
+    sa.build(*s, a, fs);
     std::int32_t hint = -1;
     ASSERT_TRUE(moved_tets_ok(*s, sa, b, QualityRule(1), hint));
     EXPECT_TRUE(no_fold(*s, a, b, sa));
   }
+}
+
+TEST(Embedding, SectorsAroundASkewEdgeAgreeWithAngles) {
+  // Directions around the edge p -> p + e, e = (1, 1, 0), spanned by the
+  // integer perpendicular basis f1 = (1, -1, 0), f2 = (0, 0, 1), each point
+  // also shifted along e (which must not matter). Every sector [x, y) of
+  // angle in (0, π) against every direction r, compared with atan2 angles
+  // (distinct small lattice directions differ by far more than rounding).
+  const L3 p{5, 7, 3}, q{6, 8, 3};
+  std::vector<L3> pts;
+  std::vector<double> angle;
+  int shift = 0;
+  for (int j = -2; j <= 2; ++j)
+    for (int i = -2; i <= 2; ++i) {
+      if (!i && !j) continue;
+      const int t = (shift++ % 5) - 2;
+      pts.push_back({p[0] + i + t, p[1] - i + t, p[2] + j});
+      angle.push_back(std::atan2(-double(j), i * std::sqrt(2.0)));  // f1 x f2 = -e: clockwise about e
+    }
+  auto gcd_dir = [&](std::size_t k) {  // the primitive direction, for exact "same direction"
+    int i = pts[k][0] - p[0] - (pts[k][0] - p[0] + pts[k][1] - p[1]) / 2, j = pts[k][2] - p[2];
+    const int g = std::gcd(std::abs(i), std::abs(j));
+    return std::pair{i / g, j / g};
+  };
+  const double two_pi = 2 * std::numbers::pi;
+  auto ccw = [&](std::size_t from, std::size_t to) {  // angle from -> to, in [0, 2π)
+    if (gcd_dir(from) == gcd_dir(to)) return 0.0;
+    double d = std::fmod(angle[to] - angle[from] + 2 * two_pi, two_pi);
+    return d;
+  };
+  int sectors = 0, inside = 0, same = 0;
+  for (std::size_t x = 0; x < pts.size(); ++x)
+    for (std::size_t y = 0; y < pts.size(); ++y) {
+      const double w = ccw(x, y);
+      const bool expect_same = gcd_dir(x) == gcd_dir(y);
+      EXPECT_EQ(same_direction_around(p, q, pts[x], pts[y]), expect_same) << x << " " << y;
+      same += expect_same;
+      if (w == 0 || std::abs(w - std::numbers::pi) < 1e-9 || w > std::numbers::pi) continue;
+      ++sectors;
+      for (std::size_t r = 0; r < pts.size(); ++r) {
+        const bool expect = ccw(x, r) < w && (gcd_dir(r) != gcd_dir(y));
+        EXPECT_EQ(in_sector_around(p, q, pts[x], pts[y], pts[r]), expect) << x << " " << y << " " << r;
+        inside += expect;
+      }
+    }
+  EXPECT_GT(sectors, 100);
+  EXPECT_GT(inside, 1000);
+  EXPECT_GT(same, static_cast<int>(pts.size()));
+}
+
+namespace {
+// The rule as first written: the angles around every edge of the moved
+// tetrahedra summed in floating point, 2π for an interior edge, less than 2π
+// for a boundary edge.
+bool no_fold_by_angle_sums(const State& s, std::int32_t a, std::int32_t b, const Star& sa) {
+  std::set<std::pair<std::int32_t, std::int32_t>> edges;
+  for (auto t : sa.tets) {
+    if (s.has(t, b)) continue;
+    auto c = s.tets[static_cast<std::size_t>(t)];
+    for (auto& v : c)
+      if (v == a) v = b;
+    for (int i = 0; i < 4; ++i)
+      for (int j = i + 1; j < 4; ++j) edges.insert({std::min(c[i], c[j]), std::max(c[i], c[j])});
+  }
+  for (const auto& [p, q] : edges) {
+    double sum = 0;
+    int n = 0;
+    std::set<std::int32_t> ov;
+    std::set<std::int32_t> near;  // every tetrahedron holding p or q after the collapse holds p, q or a now
+    for (auto v : {p, q, a})
+      for (const std::int32_t* it = s.inc.begin(static_cast<std::size_t>(v)); it != s.inc.end(static_cast<std::size_t>(v)); ++it) near.insert(*it);
+    for (const auto t0 : near) {
+      const auto t = static_cast<std::size_t>(t0);
+      if (!s.alive[t]) continue;
+      auto c = s.tets[t];
+      if (std::count(c.begin(), c.end(), a) && std::count(c.begin(), c.end(), b)) continue;
+      for (auto& v : c)
+        if (v == a) v = b;
+      if (!std::count(c.begin(), c.end(), p) || !std::count(c.begin(), c.end(), q)) continue;
+      std::vector<std::int32_t> o;
+      for (auto v : c)
+        if (v != p && v != q) o.push_back(v);
+      const auto &P = s.u[static_cast<std::size_t>(p)], &Q = s.u[static_cast<std::size_t>(q)];
+      std::array<double, 3> e{}, w0{}, w1{};
+      for (int k = 0; k < 3; ++k) e[k] = Q[k] - P[k];
+      auto perp = [&](std::int32_t v, std::array<double, 3>& x) {
+        double f = 0, ee = 0;
+        for (int k = 0; k < 3; ++k) x[k] = s.u[static_cast<std::size_t>(v)][k] - P[k], f += x[k] * e[k], ee += e[k] * e[k];
+        for (int k = 0; k < 3; ++k) x[k] -= f / ee * e[k];
+      };
+      perp(o[0], w0), perp(o[1], w1);
+      const double cx = w0[1] * w1[2] - w0[2] * w1[1], cy = w0[2] * w1[0] - w0[0] * w1[2], cz = w0[0] * w1[1] - w0[1] * w1[0];
+      sum += std::atan2(std::sqrt(cx * cx + cy * cy + cz * cz), w0[0] * w1[0] + w0[1] * w1[1] + w0[2] * w1[2]);
+      ov.insert(o[0]), ov.insert(o[1]);
+      ++n;
+    }
+    const bool interior = static_cast<int>(ov.size()) == n;
+    if (interior ? std::abs(sum - 2 * std::numbers::pi) > 1e-6 : sum > 2 * std::numbers::pi - 1e-9) return false;
+  }
+  return true;
+}
+}  // namespace
+
+TEST(Embedding, NoFoldAgreesWithAngleSumsOnEveryCollapseOfDecimatedMeshes) {
+  // Every collapse a -> b along an edge of a decimated mesh (most of its edges
+  // were refused by some rule) whose moved tetrahedra are positively oriented:
+  // the exact rule, which also skips the edges it proves unchanged, decides as
+  // the floating-point sums over every edge.
+  const std::vector<Image3> images = {
+      image_of(14, [](int x, int y, int z) {  // a ball with a notch: folds possible at the notch's rim
+        const int dx = x - 7, dy = y - 7, dz = z - 7;
+        if (dx * dx + dy * dy + dz * dz > 30) return Label(0);
+        return Label(x >= 8 && y >= 8 ? 0 : (z > 7 ? 2 : 1));
+      }),
+      image_of(10, [](int x, int y, int z) {  // two boxes touching along an edge (a pinch of the outer boundary)
+        const bool b1 = x >= 2 && x < 5 && y >= 2 && y < 5 && z >= 2 && z < 8;
+        const bool b2 = x >= 5 && x < 8 && y >= 5 && y < 8 && z >= 2 && z < 8;
+        return Label(b1 ? 1 : (b2 ? 2 : 0));
+      })};
+  int tried = 0, refused = 0;
+  for (const auto& im : images)
+    for (const bool decimated : {false, true}) {
+    auto f = fill_image(im, 1.0, decimated);
+    const State& s = *f->s;
+    FaceScratch fs;
+    for (std::int32_t a = 0; a < static_cast<std::int32_t>(s.pts.size()); ++a) {
+      Star sa;
+      sa.build(s, a, fs);
+      std::set<std::int32_t> nb;
+      for (auto t : sa.tets)
+        for (auto v : s.tets[static_cast<std::size_t>(t)])
+          if (v != a) nb.insert(v);
+      for (auto b : nb) {
+        std::int32_t hint = -1;
+        if (!moved_tets_ok(s, sa, b, QualityRule(0.01), hint)) continue;
+        const bool expect = no_fold_by_angle_sums(s, a, b, sa);
+        EXPECT_EQ(no_fold(s, a, b, sa), expect) << a << " -> " << b;
+        ++tried, refused += !expect;
+      }
+    }
+    }
+  EXPECT_GT(tried, 1000);
+  EXPECT_GT(refused, 0);
+}
+
+TEST(Embedding, NoFoldAgreesWithAngleSumsOnRandomFans) {
+  // Fans of tetrahedra (O, O', P_k, P_k+1) around the edge O O' = (20,20,0) -
+  // (20,20,6), the P_k at growing random angles (open fans up to 350°, or
+  // closed), at random radii and heights, plus loose points as targets: every
+  // collapse between them with positively oriented moved tetrahedra.
+  std::mt19937 rng(7);
+  int tried = 0, refused = 0, accepted = 0;
+  for (int round = 0; round < 1500; ++round) {
+    const bool closed = round % 3 == 0;
+    const int k = 4 + static_cast<int>(rng() % 6);
+    const double span = closed ? 2 * std::numbers::pi : (1.0 + 5.1 * static_cast<double>(rng() % 1000) / 1000.0);
+    std::vector<double> cuts;
+    for (int i = 0; i < k; ++i) cuts.push_back(span * static_cast<double>(rng() % 1000) / 1000.0);
+    std::sort(cuts.begin(), cuts.end());
+    std::vector<L3> pts{{20, 20, 0}, {20, 20, 6}};
+    for (int i = 0; i < k; ++i) {
+      const double r = static_cast<double>(6 + rng() % 10);
+      pts.push_back({static_cast<std::int32_t>(std::lround(20 + r * std::cos(cuts[static_cast<std::size_t>(i)]))),
+                     static_cast<std::int32_t>(std::lround(20 + r * std::sin(cuts[static_cast<std::size_t>(i)]))),
+                     static_cast<std::int32_t>(rng() % 7) - 1});
+    }
+    for (int i = 0; i < 3; ++i)
+      pts.push_back({static_cast<std::int32_t>(4 + rng() % 33), static_cast<std::int32_t>(4 + rng() % 33), static_cast<std::int32_t>(rng() % 7) - 1});
+    std::vector<Cell> tets;
+    bool ok = true;
+    const int m = closed ? k : k - 1;
+    for (int i = 0; i < m; ++i) {
+      const Cell c{0, 1, 2 + i, 2 + (i + 1) % k};
+      const auto d = det3(pts[0], pts[1], pts[static_cast<std::size_t>(c[2])], pts[static_cast<std::size_t>(c[3])]);
+      if (d == 0 || (d < 0) != (det3(pts[0], pts[1], pts[2], pts[3]) < 0)) ok = false;  // rounding broke the fan
+      if (ok) tets.push_back(orient_cell(pts, c));
+    }
+    if (!ok) continue;
+    auto s = make_state(pts, tets, std::vector<std::int32_t>(tets.size(), 1));
+    FaceScratch fs;
+    for (std::int32_t a = 2; a < 2 + k; ++a) {
+      Star sa;
+      sa.build(*s, a, fs);
+      for (std::int32_t b = 0; b < static_cast<std::int32_t>(pts.size()); ++b) {
+        if (b == a) continue;
+        std::int32_t hint = -1;
+        if (!moved_tets_ok(*s, sa, b, QualityRule(0.01), hint)) continue;
+        const bool expect = no_fold_by_angle_sums(*s, a, b, sa);
+        EXPECT_EQ(no_fold(*s, a, b, sa), expect) << "round " << round << ": " << a << " -> " << b;
+        ++tried, refused += !expect, accepted += expect;
+      }
+    }
+  }
+  EXPECT_GT(tried, 1000);
+  EXPECT_GT(refused, 100);
+  EXPECT_GT(accepted, 100);
 }
 
 namespace {

@@ -223,6 +223,73 @@ Tri OuterBoundary::clash(const State& s, const TriKey& t, std::int32_t dying, co
   return out;
 }
 
+namespace {
+// The tetrahedra around edge (p, q) after the collapse a -> b, as the pairs of
+// their vertices off the edge: every one holds the end that is not b (neither
+// end is a), so that end's list has them all, once; those holding a are moved
+// to b, those holding a and b die.
+void pairs_around(const State& s, std::int32_t a, std::int32_t b, std::int32_t p, std::int32_t q,
+                  std::vector<std::array<std::int32_t, 2>>& out) {
+  out.clear();
+  const std::int32_t w = p == b ? q : p;
+  for (const std::int32_t* it = s.inc.begin(static_cast<std::size_t>(w)); it != s.inc.end(static_cast<std::size_t>(w)); ++it) {
+    const std::int32_t t = *it;
+    if (!s.alive[static_cast<std::size_t>(t)]) continue;
+    std::array<std::int32_t, 4> c = s.tets[static_cast<std::size_t>(t)];
+    bool has_a = false, has_b = false;
+    for (auto v : c) has_a |= v == a, has_b |= v == b;
+    if (has_a && has_b) continue;
+    for (auto& v : c)
+      if (v == a) v = b;
+    if (std::find(c.begin(), c.end(), p) == c.end() || std::find(c.begin(), c.end(), q) == c.end()) continue;
+    std::array<std::int32_t, 2> o{};
+    int k = 0;
+    for (auto v : c)
+      if (v != p && v != q) o[static_cast<std::size_t>(k++)] = v;
+    out.push_back(o);
+  }
+}
+
+// The total dihedral angle around (p, q) of the tetrahedra `pairs`, in
+// floating point, for irregular stars (see no_fold).
+double angle_sum(const State& s, std::int32_t p, std::int32_t q, const std::vector<std::array<std::int32_t, 2>>& pairs) {
+  const auto& P = s.u[static_cast<std::size_t>(p)];
+  const auto& Q = s.u[static_cast<std::size_t>(q)];
+  const auto e = geom::sub<3>(Q, P);
+  auto perp = [&](std::int32_t v) {
+    auto x = geom::sub<3>(s.u[static_cast<std::size_t>(v)], P);
+    const double f = geom::dot<3>(x, e) / geom::dot<3>(e, e);
+    for (int d = 0; d < 3; ++d) x[d] -= f * e[d];
+    return x;
+  };
+  double sum = 0;
+  for (const auto& o : pairs) {
+    const auto w0 = perp(o[0]), w1 = perp(o[1]);
+    const auto cr = geom::cross(w0, w1);
+    sum += std::atan2(std::sqrt(geom::dot<3>(cr, cr)), geom::dot<3>(w0, w1));
+  }
+  return sum;
+}
+}  // namespace
+
+bool same_direction_around(const L3& p, const L3& q, const L3& x, const L3& y) {
+  if (orient_sign(p, q, x, y) != 0) return false;
+  // Coplanar with the edge: the same side iff the components perpendicular
+  // to the edge point the same way, (x.y)(e.e) - (x.e)(y.e) > 0 (exact).
+  geom::i128 xe = 0, ye = 0, xy = 0, ee = 0;
+  for (int k = 0; k < 3; ++k) {
+    const geom::i128 ek = q[k] - p[k], xk = x[k] - p[k], yk = y[k] - p[k];
+    xe += xk * ek, ye += yk * ek, xy += xk * yk, ee += ek * ek;
+  }
+  return xy * ee - xe * ye > 0;
+}
+
+bool in_sector_around(const L3& p, const L3& q, const L3& x, const L3& y, const L3& r) {
+  const int xr = orient_sign(p, q, x, r);
+  if (xr == 0) return same_direction_around(p, q, x, r);
+  return xr > 0 && orient_sign(p, q, r, y) > 0;
+}
+
 bool no_fold(const State& s, std::int32_t a, std::int32_t b, const Star& sa) {
   // The edges of the moved tetrahedra, after the collapse.
   thread_local std::vector<std::pair<std::int32_t, std::int32_t>> edges;
@@ -239,50 +306,68 @@ bool no_fold(const State& s, std::int32_t a, std::int32_t b, const Star& sa) {
       }
   }
   sort_unique(edges);
-  thread_local std::vector<std::int32_t> ov;  // distinct opposite vertices around the edge
+  // An edge (x, y) off b turns as before when the face (a, x, y) is inner: a
+  // starts one of its sectors and ends another, the two become b's, each
+  // positively oriented of angle in (0, π) (the quality rule), so their sum,
+  // in (0, 2π) and the same modulo 2π, is the same (when b was beside a, the
+  // sector a b dies and the same holds of the merged one). The mesh turned
+  // correctly before, so only edges at b and edges of a's outer faces change.
+  auto outer_face_of_a = [&](std::int32_t x, std::int32_t y) {
+    const auto it = std::lower_bound(sa.faces.begin(), sa.faces.end(), std::pair{x, y},
+                                     [](const Face& f, const std::pair<std::int32_t, std::int32_t>& k) {
+                                       return f.x != k.first ? f.x < k.first : f.y < k.second;
+                                     });
+    return it == sa.faces.end() || it->x != x || it->y != y || it->l1 == kOutside;
+  };
+  thread_local std::vector<std::array<std::int32_t, 2>> pairs;
+  thread_local std::vector<std::array<std::int32_t, 3>> seen;  // vertex, times as a sector's start, as its end
   for (const auto& [p, q] : edges) {
-    // The tetrahedra around (p, q) after the collapse: every one holds the end
-    // that is not b (neither end is a), so that end's list has them all, once;
-    // those holding a are moved to b, those holding a and b die.
-    const std::int32_t w = p == b ? q : p;
-    double sum = 0;
-    int n = 0;
-    ov.clear();
-    for (const std::int32_t* it = s.inc.begin(static_cast<std::size_t>(w)); it != s.inc.end(static_cast<std::size_t>(w)); ++it) {
-      const std::int32_t t = *it;
-      if (!s.alive[static_cast<std::size_t>(t)]) continue;
-      std::array<std::int32_t, 4> c = s.tets[static_cast<std::size_t>(t)];
-      bool has_a = false, has_b = false;
-      for (auto v : c) has_a |= v == a, has_b |= v == b;
-      if (has_a && has_b) continue;
-      for (auto& v : c)
-        if (v == a) v = b;
-      if (std::find(c.begin(), c.end(), p) == c.end() || std::find(c.begin(), c.end(), q) == c.end()) continue;
-      std::int32_t o[2];
-      int k = 0;
-      for (auto v : c)
-        if (v != p && v != q) o[k++] = v;
-      // Dihedral angle at edge pq between the faces (p,q,o0) and (p,q,o1).
-      const auto& P = s.u[static_cast<std::size_t>(p)];
-      const auto& Q = s.u[static_cast<std::size_t>(q)];
-      const auto e = geom::sub<3>(Q, P);
-      auto perp = [&](std::int32_t v) {
-        auto x = geom::sub<3>(s.u[static_cast<std::size_t>(v)], P);
-        const double f = geom::dot<3>(x, e) / geom::dot<3>(e, e);
-        for (int d = 0; d < 3; ++d) x[d] -= f * e[d];
-        return x;
-      };
-      const auto w0 = perp(o[0]), w1 = perp(o[1]);
-      const auto cr = geom::cross(w0, w1);
-      sum += std::atan2(std::sqrt(geom::dot<3>(cr, cr)), geom::dot<3>(w0, w1));
-      for (auto v : o)
-        if (std::find(ov.begin(), ov.end(), v) == ov.end()) ov.push_back(v);
-      ++n;
+    if (p != b && q != b && !outer_face_of_a(p, q)) continue;
+    pairs_around(s, a, b, p, q, pairs);
+    const L3 &P = s.pts[static_cast<std::size_t>(p)], &Q = s.pts[static_cast<std::size_t>(q)];
+    auto pt = [&](std::int32_t v) -> const L3& { return s.pts[static_cast<std::size_t>(v)]; };
+    // Each tetrahedron is a sector around the edge, from x to y counterclockwise
+    // (about q - p), of angle in (0, π). In a regular star the sectors chain
+    // (every vertex starts one sector and ends another, except the two ends of
+    // an open fan), and the turn is decided exactly: a closed chain turns by
+    // k·2π where k is how often it covers any one direction; an open fan from
+    // x0 to yn turns by less than 2π iff it covers x0 once and yn is not x0's
+    // direction. Half-open sectors [x, y) count each direction once per turn.
+    bool regular = true;
+    seen.clear();
+    auto count = [&](std::int32_t v, int slot) {
+      for (auto& e : seen)
+        if (e[0] == v) return void(++e[static_cast<std::size_t>(slot)]);
+      seen.push_back({v, slot == 1, slot == 2});
+    };
+    for (auto& o : pairs) {
+      const int d = orient_sign(P, Q, pt(o[0]), pt(o[1]));
+      if (d == 0) regular = false;  // flat: not a sector
+      if (d < 0) std::swap(o[0], o[1]);
+      count(o[0], 1), count(o[1], 2);
     }
-    // Faces around the edge = distinct opposite vertices; a closed cycle has as many as tets.
-    const bool interior = static_cast<int>(ov.size()) == n;
-    const double two_pi = 2 * std::numbers::pi;
-    if (interior ? std::abs(sum - two_pi) > 1e-6 : sum > two_pi - 1e-9) return false;
+    std::int32_t start = -1, end = -1;
+    int ends = 0;
+    for (const auto& e : seen) {
+      if (e[1] > 1 || e[2] > 1) regular = false;
+      if (e[1] + e[2] == 1) ++ends, (e[1] ? start : end) = e[0];
+    }
+    if (ends != 0 && ends != 2) regular = false;
+    if (ends == 2 && (start < 0 || end < 0)) regular = false;
+    if (!regular) {
+      // Irregular (a face in three tetrahedra, two fans around one edge): the
+      // total angle, as the rule states it, in floating point.
+      std::size_t distinct = seen.size();
+      const bool interior = distinct == pairs.size();
+      const double sum = angle_sum(s, p, q, pairs), two_pi = 2 * std::numbers::pi;
+      if (interior ? std::abs(sum - two_pi) > 1e-6 : sum > two_pi - 1e-9) return false;
+      continue;
+    }
+    const std::int32_t r = ends == 0 ? pairs.front()[0] : start;
+    int covered = 0;
+    for (const auto& o : pairs) covered += in_sector_around(P, Q, pt(o[0]), pt(o[1]), pt(r));
+    if (covered != 1) return false;
+    if (ends == 2 && same_direction_around(P, Q, pt(start), pt(end))) return false;  // exactly 2π, not closed
   }
   return true;
 }

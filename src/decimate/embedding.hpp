@@ -61,8 +61,19 @@ class OuterBoundary {
   VertexLists cells_;  // cell -> records
 };
 
+// Around the edge p -> q (exact, on lattice points off the edge line): x and
+// y point the same way (coplanar with the edge, on the same side of it).
+bool same_direction_around(const L3& p, const L3& q, const L3& x, const L3& y);
+// r lies in the half-open sector [x, y) swept counterclockwise about q - p,
+// for a sector of angle in (0, π) (orient(p, q, x, y) > 0).
+bool in_sector_around(const L3& p, const L3& q, const L3& x, const L3& y, const L3& r);
+
 // After the collapse, the tetrahedra around every edge of the moved ones turn
-// by exactly 2π (interior edge) or less than 2π (boundary edge).
+// by exactly 2π (interior edge) or less than 2π (boundary edge). Decided
+// exactly by counting how often the sectors cover one direction; stars whose
+// sectors do not chain (a face in three tetrahedra, two fans around an edge)
+// fall back to summing the angles in floating point. `sa` is a's star with
+// its faces (Star::build); the mesh is assumed to turn correctly before.
 bool no_fold(const State& s, std::int32_t a, std::int32_t b, const Star& sa);
 
 }  // namespace hord::decimate
