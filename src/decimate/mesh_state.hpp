@@ -72,22 +72,51 @@ inline std::array<std::int32_t, 2> off_edge(const std::array<std::int32_t, 4>& c
   return o;
 }
 
-// The faces containing v, each once, from its tetrahedra `tv`; `scratch` is
-// reused storage.
+// The faces containing v, each once, from its tetrahedra `tv`, in the order
+// of (x, y); `scratch` is reused storage. Each face is found in a small open
+// addressing table (a face is in at most two of the tetrahedra), and only the
+// distinct faces are sorted: sorting all 3·|tv| entries was the larger cost.
 struct FaceScratch {
   struct F {
-    std::uint64_t key;  // x << 32 | y, x < y
-    std::int32_t t;
+    std::uint64_t key;   // x << 32 | y, x < y
+    std::int32_t t0, t1;  // the tetrahedra holding it (t0 < t1; t1 = -1 when one)
   };
   std::vector<F> fs;
+  std::vector<std::int32_t> slot;  // table: index into fs, or -1
+  std::vector<std::uint32_t> used;  // the slots taken, to reset
 };
 inline void faces_of(const State& s, std::int32_t v, const std::vector<std::int32_t>& tv, std::vector<Face>& out,
                      FaceScratch& scratch) {
   auto& fs = scratch.fs;
+  auto& slot = scratch.slot;
+  auto& used = scratch.used;
   fs.clear();
+  used.clear();
+  std::size_t size = 64;
+  while (size < 6 * tv.size()) size *= 2;  // load at most 1/2
+  if (slot.size() < size) slot.assign(size, -1);
+  const std::size_t mask = size - 1;
   auto key = [](std::int32_t x, std::int32_t y) {
     return x < y ? (static_cast<std::uint64_t>(x) << 32) | static_cast<std::uint32_t>(y)
                  : (static_cast<std::uint64_t>(y) << 32) | static_cast<std::uint32_t>(x);
+  };
+  auto insert = [&](std::uint64_t k, std::int32_t t) {
+    std::size_t h = static_cast<std::size_t>((k * 0x9E3779B97F4A7C15ull) >> 40) & mask;
+    for (;; h = (h + 1) & mask) {
+      std::int32_t& e = slot[h];
+      if (e < 0) {
+        e = static_cast<std::int32_t>(fs.size());
+        fs.push_back({k, t, -1});
+        used.push_back(static_cast<std::uint32_t>(h));
+        return;
+      }
+      auto& f = fs[static_cast<std::size_t>(e)];
+      if (f.key == k) {  // keep the two lowest (a face in more than two is not a valid mesh's)
+        if (t < f.t0) f.t1 = f.t0, f.t0 = t;
+        else if (f.t1 < 0 || t < f.t1) f.t1 = t;
+        return;
+      }
+    }
   };
   for (auto t : tv) {
     const auto& c = s.tets[static_cast<std::size_t>(t)];
@@ -95,21 +124,17 @@ inline void faces_of(const State& s, std::int32_t v, const std::vector<std::int3
     int k = 0;
     for (auto w : c)
       if (w != v) o[k++] = w;
-    fs.push_back({key(o[0], o[1]), t});
-    fs.push_back({key(o[0], o[2]), t});
-    fs.push_back({key(o[1], o[2]), t});
+    insert(key(o[0], o[1]), t);
+    insert(key(o[0], o[2]), t);
+    insert(key(o[1], o[2]), t);
   }
-  std::sort(fs.begin(), fs.end(), [](const FaceScratch::F& p, const FaceScratch::F& q) {
-    return p.key != q.key ? p.key < q.key : p.t < q.t;
-  });
+  for (auto h : used) slot[h] = -1;  // only the used slots: the table is larger than the star
+  std::sort(fs.begin(), fs.end(), [](const FaceScratch::F& p, const FaceScratch::F& q) { return p.key < q.key; });
   out.clear();
-  for (std::size_t i = 0; i < fs.size();) {
-    std::size_t j = i + 1;
-    while (j < fs.size() && fs[j].key == fs[i].key) ++j;
-    const std::int32_t l0 = s.lab[static_cast<std::size_t>(fs[i].t)];
-    const std::int32_t l1 = j - i >= 2 ? s.lab[static_cast<std::size_t>(fs[i + 1].t)] : kOutside;
-    out.push_back({static_cast<std::int32_t>(fs[i].key >> 32), static_cast<std::int32_t>(fs[i].key & 0xffffffffu), l0, l1, fs[i].t});
-    i = j;
+  for (const auto& f : fs) {
+    const std::int32_t l0 = s.lab[static_cast<std::size_t>(f.t0)];
+    const std::int32_t l1 = f.t1 >= 0 ? s.lab[static_cast<std::size_t>(f.t1)] : kOutside;
+    out.push_back({static_cast<std::int32_t>(f.key >> 32), static_cast<std::int32_t>(f.key & 0xffffffffu), l0, l1, f.t0});
   }
 }
 
