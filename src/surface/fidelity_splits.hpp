@@ -212,18 +212,43 @@ FidelityVerdict fidelity_splits(const FidelityInput<D>& in, std::vector<char>& s
       facets.push_back({l, (*in.sides)[t][static_cast<std::size_t>(1 - s)], (*in.facets)[t]});
       facet_of.push_back(static_cast<std::int32_t>(t));
     }
-  FidelityVerdict verdict;
-  bool marked = false;
-  auto mark = [&](std::int64_t leaf) {
-    if (leaf >= 0 && in.tree->levels[static_cast<std::size_t>(leaf)] > 0) split[static_cast<std::size_t>(leaf)] = 1, marked = true;
-  };
   const double h_mi = detail::certify_limit(in.h_mi), h_im = detail::certify_limit(in.h_im);
   if (in.memo) in.memo->facets_checked = in.memo->pieces_checked = 0;
+  // The small materials are checked in parallel (each one's check is also
+  // parallel inside, but one small material at a time left a core idle). Each
+  // gathers its own verdict and leaves to split; they are merged after,
+  // in material order, so nothing depends on the scheduling.
+  using Memo = FidelityMemo<D>;
+  struct PerMaterial {
+    Label label = 0;
+    const std::pair<std::vector<std::int32_t>, std::vector<std::int32_t>>* ids = nullptr;
+    typename Memo::Material* old = nullptr;  // what the last round proved, if anything
+    typename Memo::Material* out = nullptr;  // this round's record
+    FidelityVerdict verdict;
+    std::vector<std::int64_t> marks;
+    std::int64_t facets_checked = 0, pieces_checked = 0;
+  };
+  std::vector<PerMaterial> work;
   for (const auto& [label, ids] : per) {
+    PerMaterial m;
+    m.label = label, m.ids = &ids;
+    if (in.memo) {
+      auto it = in.memo->materials.find(label);
+      if (it != in.memo->materials.end()) m.old = &it->second;
+      m.out = &in.memo->materials[label];  // std::map: the nodes stay put
+    }
+    work.push_back(std::move(m));
+  }
+  auto check_material = [&](PerMaterial& pm) {
+    const auto& ids = *pm.ids;
+    FidelityVerdict& verdict = pm.verdict;
+    bool marked = false;
+    auto mark = [&](std::int64_t leaf) {
+      if (leaf >= 0 && in.tree->levels[static_cast<std::size_t>(leaf)] > 0) pm.marks.push_back(leaf), marked = true;
+    };
     const std::size_t nf = ids.second.size();
     // This round's facets of L by key, and what the last round proved of them.
-    using Memo = FidelityMemo<D>;
-    typename Memo::Material* old = nullptr;
+    typename Memo::Material* old = pm.old;
     std::vector<typename Memo::Key> keys;
     std::vector<std::uint32_t> by_key;  // facet indices (into ids.second) in key order
     std::vector<char> facet_known(nf, 0);  // certified last round
@@ -239,8 +264,6 @@ FidelityVerdict fidelity_splits(const FidelityInput<D>& in, std::vector<char>& s
       }
       // Keys are unique up to identical facets, whose order does not matter.
       tbb::parallel_sort(by_key.begin(), by_key.end(), [&](std::uint32_t x, std::uint32_t y) { return keys[x] < keys[y] || (keys[x] == keys[y] && x < y); });
-      auto it = in.memo->materials.find(label);
-      if (it != in.memo->materials.end()) old = &it->second;
       if (old) {
         std::size_t i = 0, j = 0;  // merge: current (by_key) against old (sorted)
         while (i < nf || j < old->facets.size()) {
@@ -261,11 +284,11 @@ FidelityVerdict fidelity_splits(const FidelityInput<D>& in, std::vector<char>& s
           }
         }
         // Unchanged surface, all certified last time: nothing to check.
-        if (gone_lo.empty() && old->all_ok && old->facets.size() == nf) continue;
+        if (gone_lo.empty() && old->all_ok && old->facets.size() == nf) return;
       }
     }
     FaceTargets<D> image;
-    image.build(faces, ids.first, in.ref->grid.dims, in.ref->scale, &in.ref->grid, label, in.background);
+    image.build(faces, ids.first, in.ref->grid.dims, in.ref->scale, &in.ref->grid, pm.label, in.background);
     // h(M_L, I_L): every surface facet of L within h_mi of L's voxel faces.
     std::vector<SimplexPiece<D>> mp;
     std::vector<std::uint32_t> mp_facet;
@@ -325,9 +348,9 @@ FidelityVerdict fidelity_splits(const FidelityInput<D>& in, std::vector<char>& s
       verdict.splittable += marked;
     }
     if (in.memo) {
-      in.memo->facets_checked += static_cast<std::int64_t>(mp.size());
-      in.memo->pieces_checked += static_cast<std::int64_t>(check.size());
-      auto& m = in.memo->materials[label];
+      pm.facets_checked = static_cast<std::int64_t>(mp.size());
+      pm.pieces_checked = static_cast<std::int64_t>(check.size());
+      auto& m = *pm.out;
       m.facets.resize(nf);
       m.facet_ok.resize(nf);
       bool all = true;
@@ -343,6 +366,25 @@ FidelityVerdict fidelity_splits(const FidelityInput<D>& in, std::vector<char>& s
       }
       m.all_ok = all;
     }
+  };
+  // A large material alone (its own check is parallel, and two large ones at
+  // once would hold both one's targets: liver's peak grew by 48 MB), then the
+  // small ones together.
+  std::size_t total = 0;
+  for (const auto& pm : work) total += pm.ids->first.size() + pm.ids->second.size();
+  auto large = [&](const PerMaterial& pm) { return 8 * (pm.ids->first.size() + pm.ids->second.size()) > total; };
+  std::vector<std::size_t> small;
+  for (std::size_t k = 0; k < work.size(); ++k) {
+    if (large(work[k])) check_material(work[k]);
+    else small.push_back(k);
+  }
+  tbb::parallel_for(std::size_t(0), small.size(), std::size_t(1), [&](std::size_t k) { check_material(work[small[k]]); });
+  FidelityVerdict verdict;
+  for (const auto& pm : work) {
+    verdict.violations += pm.verdict.violations;
+    verdict.splittable += pm.verdict.splittable;
+    for (auto leaf : pm.marks) split[static_cast<std::size_t>(leaf)] = 1;
+    if (in.memo) in.memo->facets_checked += pm.facets_checked, in.memo->pieces_checked += pm.pieces_checked;
   }
   return verdict;
 }
