@@ -152,5 +152,60 @@ TEST(FacetTargets, ParallelPartnersEqualTheOneThreadOnesAndPairCoplanarConvexNei
   EXPECT_LT(paired, static_cast<std::size_t>(n * n));
 }
 
+// The covering radius (largest distance from a point of a piece to its
+// nearest corner), used to certify a piece from its corners' distances, must
+// bound that distance everywhere and be attained: compared with a dense
+// sampling of random triangles (acute, right, obtuse, nearly flat),
+// rectangles and segments.
+TEST(CertifyPiece, CoveringRadiusBoundsTheDistanceToTheNearestCorner) {
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<double> coord(-4, 4);
+  auto nearest_corner = [](const auto& corners, const P<3>& x) {
+    double best = 1e300;
+    for (const auto& c : corners) best = std::min(best, std::sqrt(geom::dist2<3>(c, x)));
+    return best;
+  };
+  int obtuse = 0, acute = 0;
+  for (int k = 0; k < 400; ++k) {
+    detail::engine::SimplexPiece<3> t;
+    for (auto& v : t.c)
+      for (auto& x : v) x = coord(rng);
+    if (k % 50 == 0) t.c[2] = {0.5 * (t.c[0][0] + t.c[1][0]) + 1e-3, 0.5 * (t.c[0][1] + t.c[1][1]), 0.5 * (t.c[0][2] + t.c[1][2])};
+    if (k % 50 == 1) t.c = {P<3>{0, 0, 0}, P<3>{3, 0, 0}, P<3>{0, 4, 0}};  // right angle: half the hypotenuse
+    const double rho = t.covering_radius();
+    double worst = 0;
+    constexpr int n = 120;
+    for (int i = 0; i <= n; ++i)
+      for (int j = 0; i + j <= n; ++j) {
+        const double u = double(i) / n, v = double(j) / n, w = 1 - u - v;
+        P<3> x{};
+        for (int a = 0; a < 3; ++a) x[a] = w * t.c[0][a] + u * t.c[1][a] + v * t.c[2][a];
+        worst = std::max(worst, nearest_corner(t.c, x));
+      }
+    EXPECT_LE(worst, rho + 1e-12) << k;
+    const double a2 = geom::dist2<3>(t.c[1], t.c[2]), b2 = geom::dist2<3>(t.c[2], t.c[0]), e2 = geom::dist2<3>(t.c[0], t.c[1]);
+    const double m2 = std::max({a2, b2, e2});
+    if (2 * m2 > a2 + b2 + e2) {
+      ++obtuse;  // a bound there (half the longest side), not always attained
+    } else {
+      ++acute;
+      EXPECT_GE(worst, rho * (1 - 0.02)) << k;  // attained at the circumcentre, inside
+    }
+    if (k % 50 == 1) {
+      EXPECT_DOUBLE_EQ(rho, 2.5);
+    }
+  }
+  EXPECT_GT(obtuse, 50);
+  EXPECT_GT(acute, 50);
+  // A rectangle: half its diagonal, attained at the centre.
+  const auto r = detail::engine::BoxPiece<3>::from(geom::BoxFace<3>{2, 1.0, {0, 0, 1}, {3, 4, 1}});
+  EXPECT_DOUBLE_EQ(r.covering_radius(), 2.5);
+  EXPECT_DOUBLE_EQ(nearest_corner(r.c, r.centre()), 2.5);
+  // A segment (2D): half its length.
+  detail::engine::SimplexPiece<2> seg;
+  seg.c = {P<2>{1, 1}, P<2>{4, 5}};
+  EXPECT_DOUBLE_EQ(seg.covering_radius(), 2.5);
+}
+
 }  // namespace
 }  // namespace hord

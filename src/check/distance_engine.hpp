@@ -345,6 +345,24 @@ struct SimplexPiece {
       for (int a = 0; a < D; ++a) m[a] += v[a] / D;
     return m;
   }
+  // The largest distance from a point of the piece to its nearest corner:
+  // for a triangle the circumradius, or half the longest side when an angle
+  // is obtuse (the circumcentre is then outside); for a segment half its
+  // length.
+  double covering_radius() const {
+    if constexpr (D == 3) {
+      const double a2 = geom::dist2<D>(c[1], c[2]), b2 = geom::dist2<D>(c[2], c[0]), e2 = geom::dist2<D>(c[0], c[1]);
+      const double m2 = std::max({a2, b2, e2});
+      if (2 * m2 >= a2 + b2 + e2) return 0.5 * std::sqrt(m2);  // right or obtuse: m2 >= the other two
+      P<D> u{}, v{};
+      for (int k = 0; k < D; ++k) u[k] = c[1][k] - c[0][k], v[k] = c[2][k] - c[0][k];
+      const double cx = u[1] * v[2] - u[2] * v[1], cy = u[2] * v[0] - u[0] * v[2], cz = u[0] * v[1] - u[1] * v[0];
+      const double area2 = cx * cx + cy * cy + cz * cz;  // (2 · area)^2
+      return 0.5 * std::sqrt(a2 * b2 * e2 / area2);  // R = abc / (4 · area)
+    } else {
+      return 0.5 * std::sqrt(geom::dist2<D>(c[0], c[1]));
+    }
+  }
   template <class F>
   void split(F&& push) const {
     auto mid = [](const P<D>& x, const P<D>& y) {
@@ -393,6 +411,9 @@ struct BoxPiece {
     for (int a = 0; a < D; ++a) m[a] = 0.5 * (c[0][a] + c[N - 1][a]);
     return m;
   }
+  // The largest distance from a point of the box to its nearest corner: half
+  // the diagonal (at the centre).
+  double covering_radius() const { return 0.5 * std::sqrt(geom::dist2<D>(c[0], c[N - 1])); }
   template <class F>
   void split(F&& push) const {
     const P<D> m = centre();
@@ -563,11 +584,17 @@ bool certify_piece(const Piece& piece, const Targets& targets, double bound, dou
     if (d > bound) return false;  // a point of the piece is certainly too far
     double u = std::min(targets.upper(p.c, id), d + rad);
     if (u > bound) {
+      // The distance is 1-Lipschitz: every point is within the farthest
+      // corner's distance plus the covering radius (nearest corner).
+      double far = 0;
       for (const auto& c : p.c) {
         const auto [cd2, cid] = targets.nearest(c);
-        if (std::sqrt(cd2) > bound) return false;
+        const double cd = std::sqrt(cd2);
+        if (cd > bound) return false;
+        far = std::max(far, cd);
         u = std::min(u, targets.upper(p.c, cid));
       }
+      u = std::min(u, far + p.covering_radius());
     }
     if (u <= bound) continue;
     if (rad <= 0.5 * tol || depth >= kMaxDepth) return false;
