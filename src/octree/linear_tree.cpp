@@ -94,11 +94,13 @@ void for_each_neighbour_probe(const LinearTree<D>& t, std::size_t i, F&& f) {
 template <int D>
 std::size_t balance_after_split(LinearTree<D>& tree, std::vector<char>& fresh) {
   std::size_t total = 0;
+  std::vector<char> probe = fresh;  // the leaves to probe from
   while (true) {
     std::vector<std::uint32_t> seeds;
     for (std::size_t i = 0; i < tree.size(); ++i)
-      if (fresh[i]) seeds.push_back(static_cast<std::uint32_t>(i));
+      if (probe[i]) seeds.push_back(static_cast<std::uint32_t>(i));
     std::vector<char> split(tree.size(), 0);
+    std::vector<char> hit(tree.size(), 0);  // a leaf that found a too coarse neighbour
     std::atomic<bool> any{false};
     tbb::parallel_for(tbb::blocked_range<std::size_t>(0, seeds.size(), 256), [&](const auto& r) {
       for (std::size_t k = r.begin(); k != r.end(); ++k) {
@@ -108,6 +110,7 @@ std::size_t balance_after_split(LinearTree<D>& tree, std::vector<char>& fresh) {
           const std::size_t j = tree.find_near(p, i);
           if (tree.levels[j] > l + 1) {
             __atomic_store_n(&split[j], 1, __ATOMIC_RELAXED);
+            hit[i] = 1;
             any.store(true, std::memory_order_relaxed);
           }
         });
@@ -118,16 +121,25 @@ std::size_t balance_after_split(LinearTree<D>& tree, std::vector<char>& fresh) {
     for (char c : split) n += c != 0;
     total += n;
     // New fresh flags: children of split leaves, plus the previous fresh ones.
-    std::vector<char> next;
+    // Probed next: the children, and the leaves that saw a violation (a
+    // neighbour three or more levels coarser is still too coarse after one
+    // split). The others are done: splits only make their neighbours finer,
+    // never coarser, so probing them again (as this did before) finds nothing.
+    std::vector<char> next, next_probe;
     next.reserve(tree.size() + n * ((1u << D) - 1));
+    next_probe.reserve(next.capacity());
     for (std::size_t i = 0; i < tree.size(); ++i) {
-      if (split[i] && tree.levels[i] > 0)
-        for (unsigned c = 0; c < (1u << D); ++c) next.push_back(1);
-      else
+      if (split[i] && tree.levels[i] > 0) {
+        next.insert(next.end(), std::size_t(1) << D, 1);
+        next_probe.insert(next_probe.end(), std::size_t(1) << D, 1);
+      } else {
         next.push_back(fresh[i]);
+        next_probe.push_back(hit[i]);
+      }
     }
     tree = split_leaves(tree, split);
     fresh = std::move(next);
+    probe = std::move(next_probe);
   }
   return total;
 }

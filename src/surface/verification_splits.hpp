@@ -69,14 +69,19 @@ std::size_t split_around(const octree::LinearTree<D>& tree, const std::vector<oc
 template <int D>
 std::pair<std::int64_t, std::int64_t> presplit_materials(octree::LinearTree<D>& tree, const octree::LabelPyramid<D>& pyramid) {
   std::int64_t materials = 0, balance = 0;
+  std::vector<char> fresh(tree.size(), 1);  // the leaves that may violate the balance
   while (true) {
-    balance += static_cast<std::int64_t>(octree::balance(tree));
+    balance += static_cast<std::int64_t>(octree::balance_after_split(tree, fresh));
     std::vector<char> split(tree.size(), 0);
     std::int64_t n = 0;
     for (std::size_t i = 0; i < tree.size(); ++i)
       if (tree.levels[i] > 0 && pyramid.query(tree.anchor(i), tree.levels[i]).n >= 3) split[i] = 1, ++n;
     if (!n) break;
     materials += n;
+    // The tree is balanced: only the new children can violate it.
+    fresh.clear();
+    for (std::size_t i = 0; i < tree.size(); ++i)
+      fresh.insert(fresh.end(), split[i] ? std::size_t(1) << D : 1, split[i]);
     tree = octree::split_leaves(tree, split);
   }
   return {materials, balance};
