@@ -535,14 +535,29 @@ FacePartition face_partition(const std::array<bool, 4>& mid, const std::array<st
 }
 
 std::vector<SectorEdge> sector_edges(const std::vector<Sector>& sec, bool* closed) {
+  // Edges keyed by their ends packed in 21 bits per coordinate, x highest, so
+  // the integer order is the lexicographic order of the points (lattice
+  // coordinates are root-local, in [0, 2^21)): the same order as sorting the
+  // points themselves, at a fraction of the cost.
   struct E {
-    Lattice<3> a, b;
+    std::uint64_t a, b;
     int s;
-    bool operator<(const E& o) const { return std::tie(a, b, s) < std::tie(o.a, o.b, o.s); }
+    bool operator<(const E& o) const { return a != o.a ? a < o.a : (b != o.b ? b < o.b : s < o.s); }
   };
-  std::vector<E> es;
+  auto key = [](const Lattice<3>& p) {
+    return static_cast<std::uint64_t>(p[0]) << 42 | static_cast<std::uint64_t>(p[1]) << 21 | static_cast<std::uint64_t>(p[2]);
+  };
+  auto point = [](std::uint64_t k) {
+    constexpr std::uint64_t m = (std::uint64_t(1) << 21) - 1;
+    return Lattice<3>{static_cast<std::int32_t>(k >> 42), static_cast<std::int32_t>((k >> 21) & m), static_cast<std::int32_t>(k & m)};
+  };
+  thread_local std::vector<E> es;
+  es.clear();
   es.reserve(sec.size() * 3);
-  auto add = [&](const Lattice<3>& x, const Lattice<3>& y, int k) { es.push_back(x < y ? E{x, y, k} : E{y, x, k}); };
+  auto add = [&](const Lattice<3>& x, const Lattice<3>& y, int k) {
+    const std::uint64_t kx = key(x), ky = key(y);
+    es.push_back(kx < ky ? E{kx, ky, k} : E{ky, kx, k});
+  };
   for (std::size_t k = 0; k < sec.size(); ++k) {
     add(sec[k].centre, sec[k].v, static_cast<int>(k));
     add(sec[k].v, sec[k].w, static_cast<int>(k));
@@ -550,11 +565,12 @@ std::vector<SectorEdge> sector_edges(const std::vector<Sector>& sec, bool* close
   }
   std::sort(es.begin(), es.end());
   std::vector<SectorEdge> out;
+  out.reserve(es.size() / 2);
   bool ok = true;
   for (std::size_t i = 0; i < es.size();) {
     std::size_t j = i + 1;
     while (j < es.size() && es[j].a == es[i].a && es[j].b == es[i].b) ++j;
-    if (j - i == 2) out.push_back({es[i].a, es[i].b, es[i].s, es[i + 1].s});
+    if (j - i == 2) out.push_back({point(es[i].a), point(es[i].b), es[i].s, es[i + 1].s});
     else ok = false;
     i = j;
   }
