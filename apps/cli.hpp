@@ -26,4 +26,8 @@ struct Register {
 // Prints "hord: <message>" on stderr and returns kExitBadInput.
 int fail(const std::string& message);
 
+// Re-executes the process once with glibc's malloc on transparent huge pages
+// (huge_pages.cpp); returns when that is off, already done, or impossible.
+void use_huge_pages(char** argv);
+
 }  // namespace hord::cli

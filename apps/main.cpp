@@ -17,6 +17,8 @@ int fail(const std::string& message) {
 
 int main(int argc, char** argv) {
   using namespace hord::cli;
+  (void)argc;
+  use_huge_pages(argv);
   // Ctrl-C or a kill during a write leaves no partial output nor temporary.
   hord::remove_temporaries_on_signal();
   CLI::App app{"hord: guaranteed-quality, faithful, homeomorphic meshes of segmented images"};

@@ -247,3 +247,22 @@ TEST(Cli, FacetTagsAndNoFacets) {
   ASSERT_EQ(run(kCli, "mesh " + img + " -o " + vtu + " --angle 15 -q --no-verify --no-facets").code, 0);
   EXPECT_FALSE(std::filesystem::exists(tmp_path("n_facets.vtu")));
 }
+
+TEST(Cli, HugePagesChangeNoOutput) {
+  // The CLI re-executes itself with glibc's malloc on transparent huge pages
+  // (apps/huge_pages.cpp): off (HORD_HUGE_PAGES=0), on, and on after a tunable
+  // the user set already, the mesh is the same bytes.
+  const std::string img = tmp_path("hp_ball.nii.gz");
+  ASSERT_EQ(run(kCli, "phantom ball --size 14 -o " + img).code, 0);
+  std::vector<std::string> meshes;
+  for (const std::string env : {"HORD_HUGE_PAGES=0", "HORD_HUGE_PAGES=1", "GLIBC_TUNABLES=glibc.malloc.check=0"}) {
+    const std::string out = tmp_path("hp_" + std::to_string(meshes.size()) + ".vtu");
+    const auto r = run("env " + env + " " + kCli, "mesh " + img + " -o " + out + " --angle 15 --hausdorff 1 -q");
+    ASSERT_EQ(r.code, 0) << env << ": " << r.err;
+    std::ifstream f(out, std::ios::binary);
+    meshes.emplace_back(std::istreambuf_iterator<char>(f), std::istreambuf_iterator<char>());
+  }
+  EXPECT_FALSE(meshes[0].empty());
+  EXPECT_EQ(meshes[0], meshes[1]);
+  EXPECT_EQ(meshes[0], meshes[2]);
+}
