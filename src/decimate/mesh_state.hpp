@@ -16,6 +16,7 @@
 #include "decimate/vertex_lists.hpp"
 #include "hord/image.hpp"
 #include "octree/rooted_grid.hpp"
+#include "util/flat_key_index.hpp"
 
 namespace hord::decimate {
 
@@ -73,50 +74,33 @@ inline std::array<std::int32_t, 2> off_edge(const std::array<std::int32_t, 4>& c
 }
 
 // The faces containing v, each once, from its tetrahedra `tv`, in the order
-// of (x, y); `scratch` is reused storage. Each face is found in a small open
-// addressing table (a face is in at most two of the tetrahedra), and only the
-// distinct faces are sorted: sorting all 3·|tv| entries was the larger cost.
+// of (x, y); `scratch` is reused storage. Each face is found in a small flat
+// index (a face is in at most two of the tetrahedra), and only the distinct
+// faces are sorted: sorting all 3·|tv| entries was the larger cost.
 struct FaceScratch {
   struct F {
-    std::uint64_t key;   // x << 32 | y, x < y
+    std::uint64_t key;    // x << 32 | y, x < y
     std::int32_t t0, t1;  // the tetrahedra holding it (t0 < t1; t1 = -1 when one)
   };
   std::vector<F> fs;
-  std::vector<std::int32_t> slot;  // table: index into fs, or -1
-  std::vector<std::uint32_t> used;  // the slots taken, to reset
+  util::FlatKeyIndex index{256};  // key -> position in fs
 };
 inline void faces_of(const State& s, std::int32_t v, const std::vector<std::int32_t>& tv, std::vector<Face>& out,
                      FaceScratch& scratch) {
   auto& fs = scratch.fs;
-  auto& slot = scratch.slot;
-  auto& used = scratch.used;
   fs.clear();
-  used.clear();
-  std::size_t size = 64;
-  while (size < 6 * tv.size()) size *= 2;  // load at most 1/2
-  if (slot.size() < size) slot.assign(size, -1);
-  const std::size_t mask = size - 1;
+  scratch.index.clear();
   auto key = [](std::int32_t x, std::int32_t y) {
     return x < y ? (static_cast<std::uint64_t>(x) << 32) | static_cast<std::uint32_t>(y)
                  : (static_cast<std::uint64_t>(y) << 32) | static_cast<std::uint32_t>(x);
   };
   auto insert = [&](std::uint64_t k, std::int32_t t) {
-    std::size_t h = static_cast<std::size_t>((k * 0x9E3779B97F4A7C15ull) >> 40) & mask;
-    for (;; h = (h + 1) & mask) {
-      std::int32_t& e = slot[h];
-      if (e < 0) {
-        e = static_cast<std::int32_t>(fs.size());
-        fs.push_back({k, t, -1});
-        used.push_back(static_cast<std::uint32_t>(h));
-        return;
-      }
-      auto& f = fs[static_cast<std::size_t>(e)];
-      if (f.key == k) {  // keep the two lowest (a face in more than two is not a valid mesh's)
-        if (t < f.t0) f.t1 = f.t0, f.t0 = t;
-        else if (f.t1 < 0 || t < f.t1) f.t1 = t;
-        return;
-      }
-    }
+    bool added = false;
+    const std::int32_t e = scratch.index.find_or_add(k, static_cast<std::int32_t>(fs.size()), added);
+    if (added) return fs.push_back({k, t, -1});
+    auto& f = fs[static_cast<std::size_t>(e)];  // keep the two lowest (a face in more than two is not a valid mesh's)
+    if (t < f.t0) f.t1 = f.t0, f.t0 = t;
+    else if (f.t1 < 0 || t < f.t1) f.t1 = t;
   };
   for (auto t : tv) {
     const auto& c = s.tets[static_cast<std::size_t>(t)];
@@ -128,7 +112,6 @@ inline void faces_of(const State& s, std::int32_t v, const std::vector<std::int3
     insert(key(o[0], o[2]), t);
     insert(key(o[1], o[2]), t);
   }
-  for (auto h : used) slot[h] = -1;  // only the used slots: the table is larger than the star
   std::sort(fs.begin(), fs.end(), [](const FaceScratch::F& p, const FaceScratch::F& q) { return p.key < q.key; });
   out.clear();
   for (const auto& f : fs) {

@@ -15,6 +15,11 @@ class FlatKeyIndex {
  public:
   static constexpr std::uint64_t kEmpty = ~std::uint64_t(0);
 
+  // `min_capacity` (a power of two) is the table's first size: small for a
+  // scratch index cleared and refilled many times (clear() touches every slot).
+  FlatKeyIndex() = default;
+  explicit FlatKeyIndex(std::size_t min_capacity) : min_capacity_(min_capacity) {}
+
   void reserve(std::size_t n) {
     while (2 * n > keys_.size()) grow();
   }
@@ -41,6 +46,12 @@ class FlatKeyIndex {
       if (keys_[h] == kEmpty) return -1;
     }
   }
+  // Empties the index, keeping its capacity.
+  void clear() {
+    if (size_ == 0) return;
+    std::fill(keys_.begin(), keys_.end(), kEmpty);
+    size_ = 0;
+  }
   std::size_t size() const { return size_; }
   std::size_t bytes() const { return keys_.capacity() * sizeof(std::uint64_t) + values_.capacity() * sizeof(std::int32_t); }
 
@@ -49,7 +60,7 @@ class FlatKeyIndex {
   void grow() {
     std::vector<std::uint64_t> keys = std::move(keys_);
     std::vector<std::int32_t> values = std::move(values_);
-    const std::size_t cap = std::max<std::size_t>(1024, 2 * keys.size());
+    const std::size_t cap = std::max<std::size_t>(min_capacity_, 2 * keys.size());
     keys_.assign(cap, kEmpty);
     values_.assign(cap, 0);
     shift_ = 64 - std::countr_zero(cap);
@@ -62,6 +73,7 @@ class FlatKeyIndex {
   }
   std::vector<std::uint64_t> keys_;
   std::vector<std::int32_t> values_;
+  std::size_t min_capacity_ = 1024;
   std::size_t size_ = 0;
   int shift_ = 64;
 };
