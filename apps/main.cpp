@@ -17,7 +17,6 @@ int fail(const std::string& message) {
 
 int main(int argc, char** argv) {
   using namespace hord::cli;
-  (void)argc;
   use_huge_pages(argv);
   // Ctrl-C or a kill during a write leaves no partial output nor temporary.
   hord::remove_temporaries_on_signal();

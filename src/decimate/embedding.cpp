@@ -357,8 +357,7 @@ bool no_fold(const State& s, std::int32_t a, std::int32_t b, const Star& sa) {
     if (!regular) {
       // Irregular (a face in three tetrahedra, two fans around one edge): the
       // total angle, as the rule states it, in floating point.
-      std::size_t distinct = seen.size();
-      const bool interior = distinct == pairs.size();
+      const bool interior = seen.size() == pairs.size();  // as many distinct faces as tetrahedra: closed
       const double sum = angle_sum(s, p, q, pairs), two_pi = 2 * std::numbers::pi;
       if (interior ? std::abs(sum - two_pi) > 1e-6 : sum > two_pi - 1e-9) return false;
       continue;
