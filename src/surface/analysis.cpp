@@ -617,7 +617,7 @@ std::vector<MinFace<3>> local_min_faces(const LinearTree<3>& t, std::size_t i) {
       if (!side) probe[ax] -= 1;
       const std::int64_t n = t.find_near_or_none(probe, i);
       if (n < 0 || t.leaf_size(static_cast<std::size_t>(n)) >= s) {
-        out.push_back({ax, fa, s, side ? me : n, side ? n : me});
+        out.push_back({ax, fa, s, static_cast<std::int32_t>(side ? me : n), static_cast<std::int32_t>(side ? n : me)});
         continue;
       }
       const int b = (ax + 1) % 3, c = (ax + 2) % 3;
@@ -628,7 +628,7 @@ std::vector<MinFace<3>> local_min_faces(const LinearTree<3>& t, std::size_t i) {
         Point<3> pr = sa;
         if (!side) pr[ax] -= 1;
         const std::int64_t m = t.find_near_or_none(pr, i);
-        out.push_back({ax, sa, s / 2, side ? me : m, side ? m : me});
+        out.push_back({ax, sa, s / 2, static_cast<std::int32_t>(side ? me : m), static_cast<std::int32_t>(side ? m : me)});
       }
     }
   return out;
@@ -661,7 +661,7 @@ void analyse_leaves(const LinearTree<3>& t, const RootedGrid<3>& g, const octree
           p[b] += qb[q];
           p[c] += qc[q];
           const std::int64_t n = t.find_near_or_none(p, i);
-          e.around[q] = n;
+          e.around[q] = static_cast<std::int32_t>(n);
           if (n < 0) continue;
           const std::int32_t ns = t.leaf_size(static_cast<std::size_t>(n));
           if (ns < len) return std::make_pair(false, true);
@@ -866,7 +866,7 @@ Analysis update_analysis(const LinearTree<3>& before, Analysis&& an, const Linea
     std::size_t m = 0;
     for (std::size_t k = 0; k < an.faces.size(); ++k) {
       MinFace<3> f = an.faces[k];
-      f.below = remap(f.below), f.above = remap(f.above);
+      f.below = static_cast<std::int32_t>(remap(f.below)), f.above = static_cast<std::int32_t>(remap(f.above));
       if (f.below == kGone || f.above == kGone) continue;
       an.faces[m] = f, an.face_info[m] = an.face_info[k];
       redo_face.push_back(near_leaf(f.below) || near_leaf(f.above));
@@ -897,7 +897,7 @@ Analysis update_analysis(const LinearTree<3>& before, Analysis&& an, const Linea
     for (std::size_t k = 0; k < an.edges.size(); ++k) {
       MinEdge e = an.edges[k];
       bool gone = false;
-      for (auto& l : e.around) l = remap(l), gone |= l == kGone;
+      for (auto& l : e.around) l = static_cast<std::int32_t>(remap(l)), gone |= l == kGone;
       if (gone) continue;
       an.edges[m] = e, an.edge_info[m] = an.edge_info[k];
       redo_edge.push_back(0);

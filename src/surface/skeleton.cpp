@@ -27,8 +27,8 @@ void owned_min_faces(const LinearTree<D>& t, std::size_t i, std::vector<MinFace<
       f.anchor = a;
       if (side) f.anchor[ax] = a[ax] + s;
       f.size = s;
-      f.below = side ? static_cast<std::int64_t>(i) : n;
-      f.above = side ? n : static_cast<std::int64_t>(i);
+      f.below = static_cast<std::int32_t>(side ? static_cast<std::int64_t>(i) : n);
+      f.above = static_cast<std::int32_t>(side ? n : static_cast<std::int64_t>(i));
       out.push_back(f);
     }
 }
@@ -72,7 +72,7 @@ void owned_min_edges(const LinearTree<3>& t, std::size_t i, std::vector<MinEdge>
           p[b] += qb[q];
           p[c] += qc[q];
           const std::int64_t n = qb[q] == own_b && qc[q] == own_c ? static_cast<std::int64_t>(i) : t.find_near_or_none(p, i);
-          me.around[q] = n;
+          me.around[q] = static_cast<std::int32_t>(n);
           if (n < 0) continue;
           const std::int32_t ns = t.leaf_size(static_cast<std::size_t>(n));
           if (ns < s) smaller = true;

@@ -18,8 +18,8 @@ struct MinFace {
   std::int32_t axis;     // normal axis
   Point<D> anchor;       // lowest corner (voxel-corner coordinates, root-local)
   std::int32_t size;     // side length in voxels
-  std::int64_t below;    // leaf on the negative side, -1 outside the root
-  std::int64_t above;    // leaf on the positive side, -1 outside the root
+  std::int32_t below;    // leaf on the negative side, -1 outside the root
+  std::int32_t above;    // leaf on the positive side, -1 outside the root
 };
 
 // An edge along `axis` from `anchor` of `length` voxels; `around` are the up to
@@ -29,7 +29,7 @@ struct MinEdge {
   std::int32_t axis;
   Point<3> anchor;
   std::int32_t length;
-  std::array<std::int64_t, 4> around;
+  std::array<std::int32_t, 4> around;  // leaf indices (32 bits: a tree has fewer than 2^31 leaves)
   bool full_in_all = true;  // a full edge of every leaf around it
 };
 
