@@ -19,9 +19,9 @@ namespace {
 template <int K>
 constexpr int kEdges = K == 2 ? 1 : K;  // a segment is itself one edge
 
-template <int K>
-std::array<std::int64_t, 2> edge(const std::array<std::int64_t, K>& v, int e) {
-  std::int64_t a, b;
+template <int K, class Id>
+std::array<Id, 2> edge(const std::array<Id, K>& v, int e) {
+  Id a, b;
   if constexpr (K == 2) {
     a = v[0], b = v[1];
   } else {
@@ -31,8 +31,8 @@ std::array<std::int64_t, 2> edge(const std::array<std::int64_t, K>& v, int e) {
 }
 }  // namespace
 
-template <int K>
-std::vector<ComplexInvariants> complex_invariants(std::vector<GroupedCell<K>> cells, std::int32_t num_groups) {
+template <int K, class Id>
+std::vector<ComplexInvariants> complex_invariants(std::vector<GroupedCell<K, Id>> cells, std::int32_t num_groups) {
   std::vector<ComplexInvariants> out(static_cast<std::size_t>(num_groups));
   tbb::parallel_sort(cells.begin(), cells.end(), [](const auto& x, const auto& y) { return x.group < y.group; });
   std::vector<std::size_t> start(static_cast<std::size_t>(num_groups) + 1, 0);
@@ -42,13 +42,13 @@ std::vector<ComplexInvariants> complex_invariants(std::vector<GroupedCell<K>> ce
   tbb::parallel_for(std::int32_t(0), num_groups, [&](std::int32_t g) {
     const std::size_t b = start[static_cast<std::size_t>(g)], e = start[static_cast<std::size_t>(g) + 1];
     if (b == e) return;
-    std::vector<std::int64_t> verts;
+    std::vector<Id> verts;
     verts.reserve((e - b) * K);
     for (std::size_t i = b; i < e; ++i)
       for (auto v : cells[i].v) verts.push_back(v);
     std::sort(verts.begin(), verts.end());
     verts.erase(std::unique(verts.begin(), verts.end()), verts.end());
-    auto id = [&](std::int64_t v) {
+    auto id = [&](Id v) {
       return static_cast<std::int32_t>(std::lower_bound(verts.begin(), verts.end(), v) - verts.begin());
     };
     UnionFind uf(verts.size());
@@ -67,13 +67,10 @@ std::vector<ComplexInvariants> complex_invariants(std::vector<GroupedCell<K>> ce
     }
     std::vector<std::int64_t> chi(static_cast<std::size_t>(ncomp), 0);
     for (std::size_t v = 0; v < verts.size(); ++v) ++chi[static_cast<std::size_t>(comp[v])];
-    std::vector<std::array<std::int64_t, 2>> edges;
+    std::vector<std::array<std::int32_t, 2>> edges;  // local vertex ids
     edges.reserve(local.size() * kEdges<K>);
-    for (const auto& c : local) {
-      std::array<std::int64_t, K> cv{};
-      for (int k = 0; k < K; ++k) cv[k] = c[k];
-      for (int k = 0; k < kEdges<K>; ++k) edges.push_back(edge<K>(cv, k));
-    }
+    for (const auto& c : local)
+      for (int k = 0; k < kEdges<K>; ++k) edges.push_back(edge<K, std::int32_t>(c, k));
     std::sort(edges.begin(), edges.end());
     edges.erase(std::unique(edges.begin(), edges.end()), edges.end());
     for (const auto& ed : edges) --chi[static_cast<std::size_t>(comp[static_cast<std::size_t>(ed[0])])];
@@ -94,6 +91,8 @@ std::vector<ComplexInvariants> complex_invariants(std::vector<GroupedCell<K>> ce
 template std::vector<ComplexInvariants> complex_invariants<2>(std::vector<GroupedCell<2>>, std::int32_t);
 template std::vector<ComplexInvariants> complex_invariants<3>(std::vector<GroupedCell<3>>, std::int32_t);
 template std::vector<ComplexInvariants> complex_invariants<4>(std::vector<GroupedCell<4>>, std::int32_t);
+template std::vector<ComplexInvariants> complex_invariants<2, std::int32_t>(std::vector<GroupedCell<2, std::int32_t>>, std::int32_t);
+template std::vector<ComplexInvariants> complex_invariants<3, std::int32_t>(std::vector<GroupedCell<3, std::int32_t>>, std::int32_t);
 
 }  // namespace detail
 }  // namespace hord

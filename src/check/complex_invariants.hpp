@@ -13,15 +13,18 @@
 
 namespace hord::detail {
 
-// K = vertices per cell: 4 (quads), 3 (triangles) or 2 (segments).
-template <int K>
+// K = vertices per cell: 4 (quads), 3 (triangles) or 2 (segments). Vertex
+// ids are any integers: packed lattice points (64 bits), or a mesh's vertex
+// indices (32 bits: half the memory of the whole mesh's boundary, which is
+// refinement's peak).
+template <int K, class Id = std::int64_t>
 struct GroupedCell {
   std::int32_t group;
-  std::array<std::int64_t, K> v;
+  std::array<Id, K> v;
 };
 
-template <int K>
-std::vector<ComplexInvariants> complex_invariants(std::vector<GroupedCell<K>> cells, std::int32_t num_groups);
+template <int K, class Id = std::int64_t>
+std::vector<ComplexInvariants> complex_invariants(std::vector<GroupedCell<K, Id>> cells, std::int32_t num_groups);
 
 // Union-find with path halving, on a flat array.
 struct UnionFind {

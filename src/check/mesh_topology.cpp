@@ -164,10 +164,10 @@ TopologyInvariants mesh_topology(const Mesh<D>& mesh, std::int32_t background, c
     return g;
   };
   auto facets = detail::mesh_boundary_facets(mesh, nb, use, background);
-  std::vector<GroupedCell<D>> cells;
+  std::vector<GroupedCell<D, std::int32_t>> cells;
   cells.reserve(facets.size() * 2);
   for (const auto& f : facets) {
-    GroupedCell<D> gc{boundary_group(f.inside), {}};
+    GroupedCell<D, std::int32_t> gc{boundary_group(f.inside), {}};
     for (int k = 0; k < D; ++k) gc.v[k] = f.v[k];
     cells.push_back(gc);
     // Each interface facet once: from its lower-label side, or from the material against background.
@@ -181,7 +181,7 @@ TopologyInvariants mesh_topology(const Mesh<D>& mesh, std::int32_t background, c
   for (std::size_t k = 0; k < group_pair.size(); ++k) pair_group[group_pair[k]] = ng0 + static_cast<std::int32_t>(k);
   std::vector<std::int64_t> group_facets(static_cast<std::size_t>(ng), 0);
   for (const auto& c : cells) ++group_facets[static_cast<std::size_t>(c.group)];
-  auto inv = detail::complex_invariants<D>(std::move(cells), ng);
+  auto inv = detail::complex_invariants<D, std::int32_t>(std::move(cells), ng);
   for (const auto& [key, id] : pair_group) {
     InterfaceTopology t;
     t.a = key.first;

@@ -92,6 +92,15 @@ struct Analysis {
 
 std::uint64_t element_key(int axis, const Point<3>& anchor, std::int32_t size);
 
+// Frees the minimal edges and their index: about 40 % of the analysis, which
+// only the analysis itself and update_analysis read (the surface and the fill
+// read the faces). An analysis without them cannot be updated.
+inline void release_edges(Analysis& an) {
+  an.edges = {};
+  an.edge_info = {};
+  an.edge_index = util::FlatKeyIndex();
+}
+
 // Analyses the whole tree (parallel). `pyramid` answers the labels of a leaf.
 // With `leaf_conditions` false only the minimal edges and faces are analysed
 // (what the surface needs): the refinement loop has checked every leaf's own

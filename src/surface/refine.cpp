@@ -32,7 +32,7 @@ double now() {
 }
 // HORD_DEBUG: the process's memory at a step of the loop (for the cost model).
 void debug_memory(const char* step) {
-  if (std::getenv("HORD_DEBUG"))
+  if (std::getenv("HORD_DEBUG") || std::getenv("HORD_MEMORY"))
     fmt::print(stderr, "  memory after {}: {:.0f} MB now, {:.0f} MB peak\n", step, static_cast<double>(current_rss_kb()) / 1024.0,
                static_cast<double>(peak_rss_kb()) / 1024.0);
 }
@@ -312,7 +312,11 @@ Refined refine(const IsoGrid<3>& grid, const RefineOptions& opt) {
       // whole filled mesh against the image; where it differs, refine around
       // the points where the boundary complexes differ (worst case: down to
       // voxels, which are exact).
-      fidelity_memo = {};  // freed before the peak (a later round checks in full)
+      // Freed before the peak, the whole fill with its adjacency (a later
+      // round checks fidelity in full, and analyses in full).
+      fidelity_memo = {};
+      release_edges(rf.analysis);
+      analysed_tree = {};
       t = now();
       const std::size_t culprits = topology_splits(rf, image_topo, split, &rf.fill);
       t_verify += now() - t;
