@@ -56,7 +56,9 @@ struct Best {
 // I_L: voxel faces of one material, as a target set.
 template <int D>
 struct FaceTargets {
-  std::vector<BoxFace<D>> rects;
+  // Face k: its normal axis and its cell (a face's rectangle is computed from
+  // them, rect_of: the same doubles as a stored copy, which took four fifths
+  // of a target's bytes).
   std::vector<std::int32_t> axis;
   std::vector<IVec<D>> pos;
   std::unordered_set<std::uint64_t> members;  // without a grid: the faces, by key
@@ -89,7 +91,6 @@ struct FaceTargets {
     scale = sc;
     grid = g, label = material, background = bg;
     for (int a = 0; a < D; ++a) pdims[a] = grid_dims[a] + 2;  // p[a] in [0, dims[a]]
-    rects.resize(ids.size());
     axis.resize(ids.size());
     pos.resize(ids.size());
     if (!grid) members.reserve(ids.size() * 2);
@@ -98,9 +99,9 @@ struct FaceTargets {
       const auto& f = faces[static_cast<std::size_t>(ids[k])];
       axis[k] = f.axis;
       pos[k] = f.p;
-      rects[k] = rect(f.axis, f.p, f.p);
-      lo[k] = rects[k].lo;
-      hi[k] = rects[k].hi;
+      const BoxFace<D> r = rect(f.axis, f.p, f.p);
+      lo[k] = r.lo;
+      hi[k] = r.hi;
       if (!grid) members.insert(key(f.axis, f.p));
     }
     bvh.build(lo, hi);
@@ -122,13 +123,16 @@ struct FaceTargets {
     return r;
   }
 
+  std::size_t size() const { return axis.size(); }
+  BoxFace<D> rect_of(std::size_t k) const { return rect(axis[k], pos[k], pos[k]); }
+
   std::pair<double, std::int32_t> nearest(const P<D>& q) const {
-    return bvh.nearest(q, [&](std::int32_t i) { return geom::point_boxface_dist2<D>(q, rects[static_cast<std::size_t>(i)]); });
+    return bvh.nearest(q, [&](std::int32_t i) { return geom::point_boxface_dist2<D>(q, rect_of(static_cast<std::size_t>(i))); });
   }
 
   template <std::size_t N>
   double upper(const std::array<P<D>, N>& corners, std::int32_t id) const {
-    const auto& r = rects[static_cast<std::size_t>(id)];
+    const BoxFace<D> r = rect_of(static_cast<std::size_t>(id));
     double ub = 0;
     for (const auto& c : corners) ub = std::max(ub, geom::point_boxface_dist2<D>(c, r));
     // A block of faces in the same plane spanning the piece's shadow, if the

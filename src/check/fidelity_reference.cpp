@@ -93,8 +93,9 @@ double resampling_distance(const IsoGrid<D>& iso, Label background, double toler
     tn.build(nat.faces, ids.first, nat.grid.dims, nat.scale, &nat.grid, label, background);
     tr.build(res.faces, ids.second, res.grid.dims, res.scale, &res.grid, label, background);
     std::vector<BoxPiece<D>> pn, pr(ids.second.size());
-    for (const auto& r : tn.rects) for_each_lattice_piece<D>(r, [&](const geom::BoxFace<D>& q) { pn.push_back(BoxPiece<D>::from(q)); });
-    for (std::size_t k = 0; k < pr.size(); ++k) pr[k] = BoxPiece<D>::from(tr.rects[k]);
+    for (std::size_t k = 0; k < tn.size(); ++k)
+      for_each_lattice_piece<D>(tn.rect_of(k), [&](const geom::BoxFace<D>& q) { pn.push_back(BoxPiece<D>::from(q)); });
+    for (std::size_t k = 0; k < pr.size(); ++k) pr[k] = BoxPiece<D>::from(tr.rect_of(k));
     for (const auto& d : {directed<D>(pn, tr, tolerance), directed<D>(pr, tn, tolerance)})
       if (d.defined) worst = std::max(worst, d.hi);
   }

@@ -46,7 +46,7 @@ std::vector<MaterialFidelity> hausdorff_per_material(const HausdorffInput<D>& in
     std::vector<BoxPiece<D>> image_pieces;
     image_pieces.reserve(ids.first.size());
     for (std::size_t k = 0; k < ids.first.size(); ++k)
-      for_each_lattice_piece<D>(image.rects[k], [&](const geom::BoxFace<D>& r) { image_pieces.push_back(BoxPiece<D>::from(r)); });
+      for_each_lattice_piece<D>(image.rect_of(k), [&](const geom::BoxFace<D>& r) { image_pieces.push_back(BoxPiece<D>::from(r)); });
 
     mf.mesh_to_image = directed<D>(mesh_pieces, image, in.tolerance);
     mf.image_to_mesh = directed<D>(image_pieces, mesh, in.tolerance);

@@ -314,7 +314,7 @@ FidelityVerdict fidelity_splits(const FidelityInput<D>& in, std::vector<char>& s
     std::vector<BoxPiece<D>> ip;
     std::vector<std::int32_t> piece_face;
     for (std::size_t k = 0; k < ids.first.size(); ++k)
-      detail::for_each_lattice_piece<D>(image.rects[k], [&](const geom::BoxFace<D>& r) {
+      detail::for_each_lattice_piece<D>(image.rect_of(k), [&](const geom::BoxFace<D>& r) {
         ip.push_back(BoxPiece<D>::from(r));
         piece_face.push_back(static_cast<std::int32_t>(k));
       });
@@ -344,7 +344,7 @@ FidelityVerdict fidelity_splits(const FidelityInput<D>& in, std::vector<char>& s
       last = piece_face[k];
       ++verdict.violations;
       marked = false;
-      leaves_near_face<D>(*in.tree, *in.rooted, image.rects[static_cast<std::size_t>(last)], in.ref->offsets, mark);
+      leaves_near_face<D>(*in.tree, *in.rooted, image.rect_of(static_cast<std::size_t>(last)), in.ref->offsets, mark);
       verdict.splittable += marked;
     }
     if (in.memo) {
