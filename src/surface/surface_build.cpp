@@ -1,6 +1,5 @@
 #include "surface/surface_build.hpp"
 
-#include <tbb/combinable.h>
 #include <tbb/parallel_for.h>
 #include <tbb/parallel_sort.h>
 
@@ -32,14 +31,26 @@ i128 side_of(const Lattice<3>& a, const Lattice<3>& b, const Lattice<3>& c, cons
 std::uint64_t pack(const Lattice<3>& p) {
   return static_cast<std::uint64_t>(p[0]) | static_cast<std::uint64_t>(p[1]) << 21 | static_cast<std::uint64_t>(p[2]) << 42;
 }
+// The same fields with x highest: ordered as the coordinate arrays are
+// (coordinates are below 2^21, as pack assumes).
+std::uint64_t order_key(const Lattice<3>& p) {
+  return static_cast<std::uint64_t>(p[0]) << 42 | static_cast<std::uint64_t>(p[1]) << 21 | static_cast<std::uint64_t>(p[2]);
+}
 }  // namespace
 
 LatticeSurface build_surface(const LinearTree<3>& t, const Analysis& an) {
-  tbb::combinable<std::vector<Tri>> local;
+  // Triangles by chunks of consecutive leaves, then of consecutive faces, each
+  // chunk into its own vector (per-thread vectors grown and then concatenated
+  // held the triangles two or three times over: the surface was refinement's
+  // second memory peak).
+  constexpr std::size_t kLeafChunk = 4096, kFaceChunk = 16384;
+  const std::size_t leaf_chunks = (t.size() + kLeafChunk - 1) / kLeafChunk;
+  const std::size_t face_chunks = (an.faces.size() + kFaceChunk - 1) / kFaceChunk;
+  std::vector<std::vector<Tri>> chunks(leaf_chunks + face_chunks);
   // Fans inside two-material leaves.
-  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, t.size(), 64), [&](const auto& r) {
-    auto& out = local.local();
-    for (std::size_t i = r.begin(); i != r.end(); ++i) {
+  tbb::parallel_for(std::size_t(0), leaf_chunks, [&](std::size_t ch) {
+    auto& out = chunks[ch];
+    for (std::size_t i = ch * kLeafChunk; i < std::min(t.size(), (ch + 1) * kLeafChunk); ++i) {
       const auto& ls = an.leaf_labels[i];
       if (ls.n != 2) continue;
       const auto sec = leaf_sectors(t, an, i);
@@ -62,9 +73,9 @@ LatticeSurface build_surface(const LinearTree<3>& t, const Analysis& an) {
     }
   });
   // Face sectors between different labels.
-  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, an.faces.size(), 256), [&](const auto& r) {
-    auto& out = local.local();
-    for (std::size_t k = r.begin(); k != r.end(); ++k) {
+  tbb::parallel_for(std::size_t(0), face_chunks, [&](std::size_t ch) {
+    auto& out = chunks[leaf_chunks + ch];
+    for (std::size_t k = ch * kFaceChunk; k < std::min(an.faces.size(), (ch + 1) * kFaceChunk); ++k) {
       const auto& f = an.faces[k];
       const FaceFan fan = face_fan(f, an.face_info[k]);
       const std::size_t m = fan.ring.size();
@@ -83,33 +94,38 @@ LatticeSurface build_surface(const LinearTree<3>& t, const Analysis& an) {
       }
     }
   });
-  std::vector<Tri> tris;
-  local.combine_each([&](std::vector<Tri>& v) { tris.insert(tris.end(), v.begin(), v.end()); });
   // Deterministic order, whatever the scheduling: by the sorted vertices, then
-  // by everything else (so only identical triangles tie).
+  // by everything else (so only identical triangles tie). The vertices are
+  // packed with x highest: the same order as comparing them as arrays.
   struct Keyed {
-    std::array<Lattice<3>, 3> key;
-    std::uint32_t tri;
+    std::array<std::uint64_t, 3> key;
+    std::uint32_t chunk, index;
   };
-  std::vector<Keyed> order(tris.size());
-  tbb::parallel_for(std::size_t(0), tris.size(), [&](std::size_t k) {
-    order[k].key = tris[k].v;
-    std::sort(order[k].key.begin(), order[k].key.end());
-    order[k].tri = static_cast<std::uint32_t>(k);
+  std::vector<std::size_t> first(chunks.size() + 1, 0);
+  for (std::size_t c = 0; c < chunks.size(); ++c) first[c + 1] = first[c] + chunks[c].size();
+  std::vector<Keyed> order(first.back());
+  tbb::parallel_for(std::size_t(0), chunks.size(), [&](std::size_t c) {
+    for (std::size_t k = 0; k < chunks[c].size(); ++k) {
+      Keyed& o = order[first[c] + k];
+      for (int j = 0; j < 3; ++j) o.key[static_cast<std::size_t>(j)] = order_key(chunks[c][k].v[static_cast<std::size_t>(j)]);
+      std::sort(o.key.begin(), o.key.end());
+      o.chunk = static_cast<std::uint32_t>(c), o.index = static_cast<std::uint32_t>(k);
+    }
   });
+  auto tri_of = [&](const Keyed& o) -> const Tri& { return chunks[o.chunk][o.index]; };
   tbb::parallel_sort(order.begin(), order.end(), [&](const Keyed& a, const Keyed& b) {
     if (a.key != b.key) return a.key < b.key;
-    const Tri &x = tris[a.tri], &y = tris[b.tri];
+    const Tri &x = tri_of(a), &y = tri_of(b);
     return std::tie(x.v, x.sides, x.owners) < std::tie(y.v, y.sides, y.owners);
   });
   LatticeSurface out;
   util::FlatKeyIndex index;
-  index.reserve(tris.size() / 2 + 16);
-  out.tris.reserve(tris.size());
-  out.sides.reserve(tris.size());
-  out.owners.reserve(tris.size());
+  index.reserve(order.size() / 2 + 16);
+  out.tris.reserve(order.size());
+  out.sides.reserve(order.size());
+  out.owners.reserve(order.size());
   for (const auto& o : order) {
-    const Tri& tr = tris[o.tri];
+    const Tri& tr = tri_of(o);
     std::array<std::int32_t, 3> ids{};
     for (int j = 0; j < 3; ++j) {
       bool fresh = false;
