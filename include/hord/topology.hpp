@@ -64,6 +64,11 @@ TopologyInvariants image_topology(const IsoGrid<D>& grid, Label background);
 template <int D>
 TopologyInvariants mesh_topology(const Mesh<D>& mesh, std::int32_t background, const VertexCells* incidence = nullptr,
                                  const std::vector<std::int32_t>* neighbors = nullptr);
+// The same, taking the incidence over: it is freed as soon as the regions are
+// counted, before the boundary complexes are built (the peak of a large mesh).
+template <int D>
+TopologyInvariants mesh_topology(const Mesh<D>& mesh, std::int32_t background, VertexCells&& incidence,
+                                 const std::vector<std::int32_t>& neighbors);
 
 // Human-readable mismatches, empty if all invariants agree.
 std::vector<std::string> compare_topology(const TopologyInvariants& image, const TopologyInvariants& mesh);

@@ -21,11 +21,10 @@ bool degenerate(const std::array<std::int32_t, D + 1>& c) {
       if (c[i] == c[j]) return true;
   return false;
 }
-}  // namespace
-
+// `release`, if set, is `incidence`, freed once it is no longer read.
 template <int D>
-TopologyInvariants mesh_topology(const Mesh<D>& mesh, std::int32_t background, const VertexCells* incidence,
-                                 const std::vector<std::int32_t>* neighbors) {
+TopologyInvariants topology_of(const Mesh<D>& mesh, std::int32_t background, const VertexCells* incidence, VertexCells* release,
+                               const std::vector<std::int32_t>* neighbors) {
   using detail::GroupedCell;
   TopologyInvariants out;
   out.background = background;
@@ -138,6 +137,11 @@ TopologyInvariants mesh_topology(const Mesh<D>& mesh, std::int32_t background, c
   std::vector<std::int32_t> own_nb;
   if (!neighbors) own_nb = facet_neighbors<D>(npts, mesh.cells, &vc);
   const std::vector<std::int32_t>& nb = neighbors ? *neighbors : own_nb;
+  // The incidence and the components are not read beyond this point: not
+  // held beside the boundary complex.
+  own_vc = {};
+  if (release) *release = {};
+  comp = {};
   // Groups: one boundary per material (by label, flat), then one per label
   // pair in order of first appearance (flat index on the packed pair).
   std::map<std::int32_t, std::int32_t> bnd_group;
@@ -193,8 +197,23 @@ TopologyInvariants mesh_topology(const Mesh<D>& mesh, std::int32_t background, c
   for (auto& m : out.materials) m.boundary = inv[static_cast<std::size_t>(bnd_group[m.label])];
   return out;
 }
+}  // namespace
+
+template <int D>
+TopologyInvariants mesh_topology(const Mesh<D>& mesh, std::int32_t background, const VertexCells* incidence,
+                                 const std::vector<std::int32_t>* neighbors) {
+  return topology_of(mesh, background, incidence, nullptr, neighbors);
+}
+
+template <int D>
+TopologyInvariants mesh_topology(const Mesh<D>& mesh, std::int32_t background, VertexCells&& incidence,
+                                 const std::vector<std::int32_t>& neighbors) {
+  return topology_of(mesh, background, &incidence, &incidence, &neighbors);
+}
 
 template TopologyInvariants mesh_topology(const Mesh<2>&, std::int32_t, const VertexCells*, const std::vector<std::int32_t>*);
 template TopologyInvariants mesh_topology(const Mesh<3>&, std::int32_t, const VertexCells*, const std::vector<std::int32_t>*);
+template TopologyInvariants mesh_topology(const Mesh<2>&, std::int32_t, VertexCells&&, const std::vector<std::int32_t>&);
+template TopologyInvariants mesh_topology(const Mesh<3>&, std::int32_t, VertexCells&&, const std::vector<std::int32_t>&);
 
 }  // namespace hord

@@ -139,11 +139,11 @@ std::size_t topology_splits(const Refined& rf, const TopologyInvariants& image_t
   for (std::size_t i = 0; i < lt.points.size(); ++i) m.points[i] = {double(lt.points[i][0]), double(lt.points[i][1]), double(lt.points[i][2])};
   m.cells = std::move(lt.tets);
   m.labels.assign(lt.labels.begin(), lt.labels.end());
-  const VertexCells vc = vertex_cells<3>(m.points.size(), m.cells);
+  VertexCells vc = vertex_cells<3>(m.points.size(), m.cells);
   const double t1b = now();
   const auto nb = facet_neighbors<3>(m.points.size(), m.cells, &vc);
   const double t2 = now();
-  const TopologyInvariants mt = mesh_topology(m, rf.rooted.background, &vc, &nb);
+  const TopologyInvariants mt = mesh_topology(m, rf.rooted.background, std::move(vc), nb);  // frees vc
   if (std::getenv("HORD_DEBUG"))
     fmt::print(stderr, "  topology verification: fill {:.2f}s, adjacency {:.2f}s (incidence {:.2f}s), invariants {:.2f}s\n", t1 - t0, t2 - t1, t1b - t1, now() - t2);
   if (compare_topology(image_topo, mt).empty()) {
