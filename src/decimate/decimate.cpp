@@ -177,7 +177,7 @@ struct Decimator {
     if (on_outer) outer.update_for_collapse(s, w.a, b, r);
     apply_collapse(s, w.a, b);
     if (boundary) {
-      fidelity.commit(w.updates);
+      fidelity.commit(w.updates, a);
       leaves.assign(b, w.leaves);
     }
     dead[static_cast<std::size_t>(a)] = 1;

@@ -164,12 +164,25 @@ bool FidelityWitnesses::nearest_certifies(const State& s, const geom::BoxFace<3>
   return certified_by_one(s, rect, out, detail::certify_limit(h_im_));
 }
 
-void FidelityWitnesses::add_refs(std::int32_t id) {
-  const auto& e = entries_[static_cast<std::size_t>(id)];
+namespace {
+// The distinct vertices of an entry's witnesses, sorted; returns how many.
+using WitnessVertices = std::array<std::int32_t, 3 * kWitnesses>;
+int witness_vertices(const WitnessEntry& e, WitnessVertices& out) {
+  int n = 0;
   for (int k = 0; k < e.n; ++k) {
     const auto& w = e.w[static_cast<std::size_t>(k)];
-    for (auto v : {w.a, w.b, w.c}) entries_of_.add(static_cast<std::size_t>(v), id);
+    for (auto v : {w.a, w.b, w.c}) out[static_cast<std::size_t>(n++)] = v;
   }
+  std::sort(out.begin(), out.begin() + n);
+  return static_cast<int>(std::unique(out.begin(), out.begin() + n) - out.begin());
+}
+bool holds(const WitnessVertices& vs, int n, std::int32_t v) { return std::binary_search(vs.begin(), vs.begin() + n, v); }
+}  // namespace
+
+void FidelityWitnesses::add_refs(std::int32_t id) {
+  WitnessVertices vs;
+  const int n = witness_vertices(entries_[static_cast<std::size_t>(id)], vs);
+  for (int k = 0; k < n; ++k) entries_of_.add(static_cast<std::size_t>(vs[static_cast<std::size_t>(k)]), id);
 }
 
 void FidelityWitnesses::setup(const State& s, const std::vector<LabelledFace>& faces, const detail::FidelityReference<3>& ref,
@@ -340,11 +353,25 @@ Tri FidelityWitnesses::image_to_mesh(const State& s, std::int32_t a, const Star&
   return Tri::yes;
 }
 
-void FidelityWitnesses::commit(const std::vector<std::pair<std::int32_t, WitnessEntry>>& updates) {
+void FidelityWitnesses::commit(const std::vector<std::pair<std::int32_t, WitnessEntry>>& updates, std::int32_t a) {
+  // Each list holds exactly the entries with a witness through its vertex
+  // (it held every entry that ever had one, each time it got one: on aal the
+  // lists grew from 29 to 159 MB during the decimation, and every attempt
+  // read the stale entries).
   for (const auto& [id, ne] : updates) {
+    WitnessVertices before, after;
+    const int nb = witness_vertices(entries_[static_cast<std::size_t>(id)], before), na = witness_vertices(ne, after);
+    for (int k = 0; k < nb; ++k) {
+      const std::int32_t v = before[static_cast<std::size_t>(k)];
+      if (v != a && !holds(after, na, v)) entries_of_.remove(static_cast<std::size_t>(v), id);
+    }
+    for (int k = 0; k < na; ++k) {
+      const std::int32_t v = after[static_cast<std::size_t>(k)];
+      if (!holds(before, nb, v)) entries_of_.add(static_cast<std::size_t>(v), id);
+    }
     entries_[static_cast<std::size_t>(id)] = ne;
-    add_refs(id);
   }
+  entries_of_.clear(static_cast<std::size_t>(a));  // a is gone
 }
 
 }  // namespace hord::decimate

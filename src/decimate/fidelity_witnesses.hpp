@@ -55,7 +55,8 @@ class FidelityWitnesses {
   // witness lies outside the region (the collapse is left for a later pass).
   Tri image_to_mesh(const State& s, std::int32_t a, const Star& b, const std::vector<MovedTriangle>& moved,
                     const Region& r, std::vector<std::pair<std::int32_t, WitnessEntry>>& updates) const;
-  void commit(const std::vector<std::pair<std::int32_t, WitnessEntry>>& updates);
+  // Applies image_to_mesh's updates for the collapse of a.
+  void commit(const std::vector<std::pair<std::int32_t, WitnessEntry>>& updates, std::int32_t a);
 
   std::size_t entries() const { return entries_.size(); }
   std::size_t bytes() const;
@@ -74,7 +75,7 @@ class FidelityWitnesses {
   Label background_ = 0;
   std::map<std::int32_t, detail::engine::FaceTargets<3>> image_;  // material -> its reference faces (M -> I)
   std::vector<WitnessEntry> entries_;
-  VertexLists entries_of_;  // vertex -> entries that may use it
+  VertexLists entries_of_;  // vertex -> the entries with a witness through it, each once
   std::vector<char> frozen_;
 };
 
