@@ -1634,6 +1634,32 @@ std::unique_ptr<BoxCase> box_case() {
 }
 }  // namespace
 
+namespace {
+// Every vertex lists exactly the entries with a witness through it, each once
+// (the vertex `gone` has been collapsed away: not checked).
+void expect_vertex_lists_exact(const FidelityWitnesses& fw, const State& s, std::int32_t gone) {
+  std::vector<std::vector<std::int32_t>> expected(s.pts.size());
+  for (std::int32_t id = 0; id < static_cast<std::int32_t>(fw.entries()); ++id) {
+    const WitnessEntry& e = fw.entry(id);
+    std::vector<std::int32_t> vs;
+    for (int k = 0; k < e.n; ++k)
+      for (auto v : {e.w[static_cast<std::size_t>(k)].a, e.w[static_cast<std::size_t>(k)].b, e.w[static_cast<std::size_t>(k)].c}) vs.push_back(v);
+    std::sort(vs.begin(), vs.end());
+    vs.erase(std::unique(vs.begin(), vs.end()), vs.end());
+    for (auto v : vs) expected[static_cast<std::size_t>(v)].push_back(id);
+  }
+  std::size_t listed = 0;
+  for (std::int32_t v = 0; v < static_cast<std::int32_t>(s.pts.size()); ++v) {
+    if (v == gone) continue;
+    auto got = fw.entries_through(v);
+    std::sort(got.begin(), got.end());
+    EXPECT_EQ(got, expected[static_cast<std::size_t>(v)]) << "vertex " << v;
+    listed += got.size();
+  }
+  EXPECT_GT(listed, 0u);
+}
+}  // namespace
+
 TEST(FidelityWitnesses, MeshToImageAcceptsTrianglesOnTheVoxelFaces) {
   auto c = box_case();
   const State& s = *c->f->s;
@@ -1766,7 +1792,10 @@ TEST(FidelityWitnesses, ImageToMeshAcceptsAMoveInsideAFlatFaceAndCommitUpdatesTh
     }
   }
   // After commit no entry holds a any more: the same question has nothing to recertify.
-  c->fw.commit(updates);
+  expect_vertex_lists_exact(c->fw, s, -1);
+  c->fw.commit(updates, a);
+  expect_vertex_lists_exact(c->fw, s, a);
+  EXPECT_TRUE(c->fw.entries_through(a).empty());
   std::vector<std::pair<std::int32_t, WitnessEntry>> again;
   EXPECT_EQ(c->fw.image_to_mesh(s, a, sb, moved, Region{}, again), Tri::yes);
   EXPECT_TRUE(again.empty());

@@ -59,6 +59,11 @@ class FidelityWitnesses {
   void commit(const std::vector<std::pair<std::int32_t, WitnessEntry>>& updates, std::int32_t a);
 
   std::size_t entries() const { return entries_.size(); }
+  const WitnessEntry& entry(std::int32_t id) const { return entries_[static_cast<std::size_t>(id)]; }
+  // The entries listed for vertex v (those with a witness through it, each once), in list order.
+  std::vector<std::int32_t> entries_through(std::int32_t v) const {
+    return {entries_of_.begin(static_cast<std::size_t>(v)), entries_of_.end(static_cast<std::size_t>(v))};
+  }
   std::size_t bytes() const;
 
  private:
