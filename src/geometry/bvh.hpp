@@ -56,12 +56,14 @@ struct Bvh {
   std::pair<double, std::int32_t> nearest(const P<D>& q, F&& dist2_to, double best = std::numeric_limits<double>::infinity()) const {
     std::int32_t best_id = -1;
     if (nodes.empty()) return {best, best_id};
-    std::int32_t stack[128];
+    // Each node with its box's distance, computed once, when it is pushed.
+    std::pair<std::int32_t, double> stack[128];
     int top = 0;
-    stack[top++] = 0;
+    stack[top++] = {0, point_aabb_dist2<D>(q, nodes[0].lo, nodes[0].hi)};
     while (top) {
-      const Node& nd = nodes[static_cast<std::size_t>(stack[--top])];
-      if (point_aabb_dist2<D>(q, nd.lo, nd.hi) >= best) continue;
+      const auto [id_node, box] = stack[--top];
+      if (box >= best) continue;
+      const Node& nd = nodes[static_cast<std::size_t>(id_node)];
       if (nd.left < 0) {
         for (std::int32_t k = nd.begin; k < nd.end; ++k) {
           const std::int32_t id = order[static_cast<std::size_t>(k)];
@@ -75,11 +77,11 @@ struct Bvh {
       const double dl = point_aabb_dist2<D>(q, l.lo, l.hi), dr = point_aabb_dist2<D>(q, r.lo, r.hi);
       // Push the farther first so the nearer is searched first.
       if (dl < dr) {
-        stack[top++] = nd.right;
-        stack[top++] = nd.left;
+        stack[top++] = {nd.right, dr};
+        stack[top++] = {nd.left, dl};
       } else {
-        stack[top++] = nd.left;
-        stack[top++] = nd.right;
+        stack[top++] = {nd.left, dl};
+        stack[top++] = {nd.right, dr};
       }
     }
     return {best, best_id};
