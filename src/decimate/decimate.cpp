@@ -154,12 +154,16 @@ struct Decimator {
       w.moved.clear();
       for (const auto& f : w.a.faces)
         if (f.l0 != f.l1 && f.x != b && f.y != b) w.moved.push_back({tri_key(b, f.x, f.y), {f.l0, f.l1}});
-      if (!fidelity.mesh_to_image_ok(s, w.moved)) return kMeshToImage;
-      w.lap(5);
+      // h(I,M) first: on aal upsampled 2x it refuses three times as many
+      // attempts as h(M,I) (177 K against 63 K), after h(M,I) had cost 59 K
+      // cycles each. The outcome is the one of the other order: an attempt
+      // h(I,M) cannot decide here (deferred) is still refused if h(M,I) fails.
       const Tri im = fidelity.image_to_mesh(s, a, w.b, w.moved, r, w.updates);
-      if (im == Tri::unknown) return kDeferred;
       if (im == Tri::no) return kImageToMesh;
       w.lap(6);
+      if (!fidelity.mesh_to_image_ok(s, w.moved)) return kMeshToImage;
+      w.lap(5);
+      if (im == Tri::unknown) return kDeferred;
     }
     const bool on_outer = std::find(sa.mats.begin(), sa.mats.end(), kOutside) != sa.mats.end();
     if (on_outer) {
