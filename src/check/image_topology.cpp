@@ -61,29 +61,43 @@ TopologyInvariants image_topology(const IsoGrid<D>& g, Label background) {
   const std::int64_t layer = n / std::max<std::int64_t>(1, dims[D - 1]);  // voxels per last-axis layer
   const std::int64_t slabs = std::min<std::int64_t>(dims[D - 1], 32);
   auto slab_begin = [&](std::int64_t s) { return dims[D - 1] * s / slabs; };
-  auto unite_around = [&](std::int64_t k, std::int64_t z_end) {
-    const Label l = lab[static_cast<std::size_t>(k)];
-    if (l == background) return;
-    const IVec<D> i = unlinear<D>(k, dims);
-    for (const auto& o : offsets) {
-      IVec<D> j{};
-      bool in = true;
-      for (int a = 0; a < D; ++a) {
-        j[a] = i[a] + o[a];
-        if (j[a] < 0 || j[a] >= dims[a]) in = false;
+  std::vector<std::int64_t> offset_index;  // linear index step of each offset
+  for (const auto& o : offsets) {
+    std::int64_t d = 0, stride = 1;
+    for (int a = 0; a < D; ++a) d += o[a] * stride, stride *= dims[a];
+    offset_index.push_back(d);
+  }
+  // Voxels k in [k0, k1) (whole last-axis layers), their coordinates carried
+  // along (no division per voxel), uniting with neighbours below layer z_end.
+  auto unite_range = [&](std::int64_t k0, std::int64_t k1, std::int64_t z_end) {
+    IVec<D> i = unlinear<D>(k0, dims);
+    for (std::int64_t k = k0; k < k1; ++k) {
+      const Label l = lab[static_cast<std::size_t>(k)];
+      if (l != background)
+        for (std::size_t q = 0; q < offsets.size(); ++q) {
+          const auto& o = offsets[q];
+          bool in = true;
+          for (int a = 0; a < D; ++a) {
+            const std::int64_t j = i[a] + o[a];
+            in &= j >= 0 && j < dims[a];
+          }
+          if (!in || i[D - 1] + o[D - 1] >= z_end) continue;
+          const std::int64_t kj = k + offset_index[q];
+          if (lab[static_cast<std::size_t>(kj)] == l) uf.unite(static_cast<std::int32_t>(k), static_cast<std::int32_t>(kj));
+        }
+      for (int a = 0; a < D; ++a) {  // the next voxel's coordinates
+        if (++i[a] < dims[a]) break;
+        i[a] = 0;
       }
-      if (!in || j[D - 1] >= z_end) continue;
-      const std::int64_t kj = linear<D>(j, dims);
-      if (lab[static_cast<std::size_t>(kj)] == l) uf.unite(static_cast<std::int32_t>(k), static_cast<std::int32_t>(kj));
     }
   };
   tbb::parallel_for(std::int64_t(0), slabs, [&](std::int64_t s) {
     const std::int64_t z0 = slab_begin(s), z1 = slab_begin(s + 1);
-    for (std::int64_t k = z0 * layer; k < z1 * layer; ++k) unite_around(k, z1);
+    unite_range(z0 * layer, z1 * layer, z1);
   });
   for (std::int64_t s = 1; s < slabs; ++s) {  // the last layer of each slab with the next slab's first
     const std::int64_t z = slab_begin(s) - 1;
-    for (std::int64_t k = z * layer; k < (z + 1) * layer; ++k) unite_around(k, z + 2);
+    unite_range(z * layer, (z + 1) * layer, z + 2);
   }
   // Compact component ids in index order of their roots (= of first voxels).
   std::vector<std::int32_t> comp(static_cast<std::size_t>(n), -1);
@@ -133,55 +147,65 @@ TopologyInvariants image_topology(const IsoGrid<D>& g, Label background) {
   std::int64_t npoints = 1;
   for (auto d : pdims) npoints *= d;
   tbb::combinable<std::vector<std::int64_t>> chi_local([&] { return std::vector<std::int64_t>(ncomp, 0); });
+  // The 2^D voxels around a lattice point p are p - 1 + c (bit a of c along
+  // axis a); the lattice cell spanning the axes in S at p touches those with
+  // every bit of S set.
+  std::array<std::int64_t, (1 << D)> corner_index{};
+  for (int c = 0; c < (1 << D); ++c) {
+    std::int64_t d = 0, stride = 1;
+    for (int a = 0; a < D; ++a) d += (((c >> a) & 1) - 1) * stride, stride *= dims[a];
+    corner_index[static_cast<std::size_t>(c)] = d;
+  }
   tbb::parallel_for(tbb::blocked_range<std::int64_t>(0, npoints, 1 << 14), [&](const auto& r) {
     auto& chi = chi_local.local();
+    IVec<D> p = unlinear<D>(r.begin(), pdims);
     for (std::int64_t kp = r.begin(); kp != r.end(); ++kp) {
-      const IVec<D> p = unlinear<D>(kp, pdims);
-      // Most lattice points of a segmentation touch background only.
-      bool any = false;
-      for (int c = 0; c < (1 << D) && !any; ++c) {
-        IVec<D> v{};
+      std::int64_t base = 0;  // linear index of voxel p (may be outside: only read with offsets inside)
+      {
+        std::int64_t stride = 1;
+        for (int a = 0; a < D; ++a) base += p[a] * stride, stride *= dims[a];
+      }
+      int inside = 0;  // bit c: voxel p - 1 + c is in the grid
+      for (int c = 0; c < (1 << D); ++c) {
         bool in = true;
         for (int a = 0; a < D; ++a) {
-          v[a] = p[a] - 1 + ((c >> a) & 1);
-          if (v[a] < 0 || v[a] >= dims[a]) in = false;
+          const std::int64_t v = p[a] - 1 + ((c >> a) & 1);
+          in &= v >= 0 && v < dims[a];
         }
-        any = in && lab[static_cast<std::size_t>(linear<D>(v, dims))] != background;  // half the bytes of comp
+        inside |= in << c;
       }
-      if (!any) continue;
-      for (int S = 0; S < (1 << D); ++S) {
-        bool valid = true;
-        int dim = 0;
-        for (int a = 0; a < D; ++a)
-          if (S >> a & 1) {
-            ++dim;
-            if (p[a] >= dims[a]) valid = false;
+      // Most lattice points of a segmentation touch background only (labels:
+      // half the bytes of comp).
+      bool any = false;
+      for (int c = 0; c < (1 << D) && !any; ++c)
+        any = (inside >> c & 1) && lab[static_cast<std::size_t>(base + corner_index[static_cast<std::size_t>(c)])] != background;
+      if (any) {
+        std::array<std::int32_t, (1 << D)> cc{};
+        for (int c = 0; c < (1 << D); ++c)
+          cc[static_cast<std::size_t>(c)] =
+              (inside >> c & 1) ? comp[static_cast<std::size_t>(base + corner_index[static_cast<std::size_t>(c)])] : -1;
+        for (int S = 0; S < (1 << D); ++S) {
+          bool valid = true;
+          for (int a = 0; a < D; ++a)
+            if ((S >> a & 1) && p[a] >= dims[a]) valid = false;
+          if (!valid) continue;
+          std::int32_t seen[1 << D];
+          int nseen = 0;
+          for (int c = 0; c < (1 << D); ++c) {
+            if ((c & S) != S) continue;
+            const std::int32_t x = cc[static_cast<std::size_t>(c)];
+            if (x < 0) continue;
+            bool dup = false;
+            for (int k = 0; k < nseen; ++k) dup |= seen[k] == x;
+            if (!dup) seen[nseen++] = x;
           }
-        if (!valid) continue;
-        std::int32_t seen[8];
-        int nseen = 0;
-        const int free_axes = D - dim;
-        for (int c = 0; c < (1 << free_axes); ++c) {
-          IVec<D> v{};
-          int bit = 0;
-          bool in = true;
-          for (int a = 0; a < D; ++a) {
-            if (S >> a & 1) {
-              v[a] = p[a];
-            } else {
-              v[a] = p[a] - 1 + ((c >> bit++) & 1);
-            }
-            if (v[a] < 0 || v[a] >= dims[a]) in = false;
-          }
-          if (!in) continue;
-          const std::int32_t cc = comp[static_cast<std::size_t>(linear<D>(v, dims))];
-          if (cc < 0) continue;
-          bool dup = false;
-          for (int s = 0; s < nseen; ++s) dup |= seen[s] == cc;
-          if (!dup) seen[nseen++] = cc;
+          const std::int64_t sign = (__builtin_popcount(static_cast<unsigned>(S)) & 1) ? -1 : 1;
+          for (int k = 0; k < nseen; ++k) chi[static_cast<std::size_t>(seen[k])] += sign;
         }
-        const std::int64_t sign = (dim & 1) ? -1 : 1;
-        for (int s = 0; s < nseen; ++s) chi[static_cast<std::size_t>(seen[s])] += sign;
+      }
+      for (int a = 0; a < D; ++a) {  // the next lattice point
+        if (++p[a] < pdims[a]) break;
+        p[a] = 0;
       }
     }
   });
@@ -241,8 +265,11 @@ TopologyInvariants image_topology(const IsoGrid<D>& g, Label background) {
   std::vector<std::int64_t> group_facets(static_cast<std::size_t>(ng), 0);
   std::vector<GroupedCell<K>> cells;
   cells.reserve(faces.size() * 3);
+  std::pair<Label, Label> last_pair{1, 0};  // no face has lo > hi
+  std::int32_t last_group = -1;
   for (const auto& f : faces) {
-    const std::int32_t pg = pair_group[{f.lo, f.hi}];
+    if (last_pair != std::make_pair(f.lo, f.hi)) last_pair = {f.lo, f.hi}, last_group = pair_group[last_pair];
+    const std::int32_t pg = last_group;
     cells.push_back({pg, f.v});
     for (Label l : {f.lo, f.hi})
       if (l != background) cells.push_back({bnd_group[l], f.v});
