@@ -147,43 +147,50 @@ TopologyInvariants image_topology(const IsoGrid<D>& g, Label background) {
   std::int64_t npoints = 1;
   for (auto d : pdims) npoints *= d;
   tbb::combinable<std::vector<std::int64_t>> chi_local([&] { return std::vector<std::int64_t>(ncomp, 0); });
-  // The 2^D voxels around a lattice point p are p - 1 + c (bit a of c along
-  // axis a); the lattice cell spanning the axes in S at p touches those with
-  // every bit of S set.
-  std::array<std::int64_t, (1 << D)> corner_index{};
-  for (int c = 0; c < (1 << D); ++c) {
-    std::int64_t d = 0, stride = 1;
-    for (int a = 0; a < D; ++a) d += (((c >> a) & 1) - 1) * stride, stride *= dims[a];
-    corner_index[static_cast<std::size_t>(c)] = d;
-  }
-  tbb::parallel_for(tbb::blocked_range<std::int64_t>(0, npoints, 1 << 14), [&](const auto& r) {
+  // By rows of lattice points along axis 0: a row touches the 2^(D-1) voxel
+  // rows around it, and one whose voxel rows are all background (most of a
+  // segmentation's box) is skipped whole.
+  const std::int64_t voxel_rows = n / dims[0], point_rows = npoints / pdims[0];
+  std::vector<char> row_labelled(static_cast<std::size_t>(voxel_rows), 0);
+  tbb::parallel_for(std::int64_t(0), voxel_rows, [&](std::int64_t row) {
+    const Label* l = lab.data() + row * dims[0];
+    row_labelled[static_cast<std::size_t>(row)] = std::any_of(l, l + dims[0], [&](Label x) { return x != background; });
+  });
+  tbb::parallel_for(tbb::blocked_range<std::int64_t>(0, point_rows, 64), [&](const auto& r) {
     auto& chi = chi_local.local();
-    IVec<D> p = unlinear<D>(r.begin(), pdims);
-    for (std::int64_t kp = r.begin(); kp != r.end(); ++kp) {
-      std::int64_t base = 0;  // linear index of voxel p (may be outside: only read with offsets inside)
-      {
-        std::int64_t stride = 1;
-        for (int a = 0; a < D; ++a) base += p[a] * stride, stride *= dims[a];
-      }
-      int inside = 0;  // bit c: voxel p - 1 + c is in the grid
-      for (int c = 0; c < (1 << D); ++c) {
+    for (std::int64_t pr = r.begin(); pr != r.end(); ++pr) {
+      IVec<D> p = unlinear<D>(pr * pdims[0], pdims);  // p[0] = 0
+      // Voxel rows around the lattice row: bit a-1 of h picks p[a] - 1 or p[a].
+      bool any_row = false;
+      std::array<std::int64_t, (1 << (D - 1))> row_base{};  // linear index of voxel (0, row), or -1 outside
+      for (int h = 0; h < (1 << (D - 1)); ++h) {
+        std::int64_t row = 0, stride = 1;
         bool in = true;
-        for (int a = 0; a < D; ++a) {
-          const std::int64_t v = p[a] - 1 + ((c >> a) & 1);
+        for (int a = 1; a < D; ++a) {
+          const std::int64_t v = p[a] - 1 + ((h >> (a - 1)) & 1);
           in &= v >= 0 && v < dims[a];
+          row += v * stride, stride *= dims[a];
         }
-        inside |= in << c;
+        row_base[static_cast<std::size_t>(h)] = in ? row * dims[0] : -1;
+        any_row |= in && row_labelled[static_cast<std::size_t>(row)];
       }
-      // Most lattice points of a segmentation touch background only (labels:
-      // half the bytes of comp).
-      bool any = false;
-      for (int c = 0; c < (1 << D) && !any; ++c)
-        any = (inside >> c & 1) && lab[static_cast<std::size_t>(base + corner_index[static_cast<std::size_t>(c)])] != background;
-      if (any) {
-        std::array<std::int32_t, (1 << D)> cc{};
+      if (!any_row) continue;
+      for (std::int64_t x = 0; x <= dims[0]; ++x) {
+        p[0] = x;
+        // Corner c: voxel x - 1 + (c & 1) of voxel row c >> 1.
+        std::array<std::int32_t, (1 << D)> cc;
+        bool any = false;
+        for (int c = 0; c < (1 << D); ++c) {
+          const std::int64_t vx = x - 1 + (c & 1), base = row_base[static_cast<std::size_t>(c >> 1)];
+          const bool in = base >= 0 && vx >= 0 && vx < dims[0];
+          const bool labelled = in && lab[static_cast<std::size_t>(base + vx)] != background;  // half the bytes of comp
+          cc[static_cast<std::size_t>(c)] = labelled ? 0 : -1;
+          any |= labelled;
+        }
+        if (!any) continue;
         for (int c = 0; c < (1 << D); ++c)
-          cc[static_cast<std::size_t>(c)] =
-              (inside >> c & 1) ? comp[static_cast<std::size_t>(base + corner_index[static_cast<std::size_t>(c)])] : -1;
+          if (cc[static_cast<std::size_t>(c)] == 0)
+            cc[static_cast<std::size_t>(c)] = comp[static_cast<std::size_t>(row_base[static_cast<std::size_t>(c >> 1)] + x - 1 + (c & 1))];
         for (int S = 0; S < (1 << D); ++S) {
           bool valid = true;
           for (int a = 0; a < D; ++a)
@@ -193,19 +200,15 @@ TopologyInvariants image_topology(const IsoGrid<D>& g, Label background) {
           int nseen = 0;
           for (int c = 0; c < (1 << D); ++c) {
             if ((c & S) != S) continue;
-            const std::int32_t x = cc[static_cast<std::size_t>(c)];
-            if (x < 0) continue;
+            const std::int32_t v = cc[static_cast<std::size_t>(c)];
+            if (v < 0) continue;
             bool dup = false;
-            for (int k = 0; k < nseen; ++k) dup |= seen[k] == x;
-            if (!dup) seen[nseen++] = x;
+            for (int k = 0; k < nseen; ++k) dup |= seen[k] == v;
+            if (!dup) seen[nseen++] = v;
           }
           const std::int64_t sign = (__builtin_popcount(static_cast<unsigned>(S)) & 1) ? -1 : 1;
           for (int k = 0; k < nseen; ++k) chi[static_cast<std::size_t>(seen[k])] += sign;
         }
-      }
-      for (int a = 0; a < D; ++a) {  // the next lattice point
-        if (++p[a] < pdims[a]) break;
-        p[a] = 0;
       }
     }
   });
