@@ -1,8 +1,10 @@
 #include "boundary_elements.hpp"
 
 #include <tbb/combinable.h>
-#include <algorithm>
 #include <tbb/parallel_for.h>
+#include <tbb/parallel_sort.h>
+
+#include <algorithm>
 
 #include "hord/mesh_adjacency.hpp"
 
@@ -45,8 +47,11 @@ std::vector<ImageFace<D>> image_faces(const IsoGrid<D>& g, const std::vector<Lab
     std::int64_t rest = 1;
     for (int a = 0; a < D - 1; ++a) rest *= dims[a] + 1;
     for (std::int64_t r = 0; r < rest; ++r) {
-      std::int64_t t = r;
-      for (int a = 0; a < D - 1; ++a) p[a] = t % (dims[a] + 1), t /= dims[a] + 1;
+      if (r > 0)  // the next point of the layer: coordinates carried, no division
+        for (int a = 0; a < D - 1; ++a) {
+          if (++p[a] <= dims[a]) break;
+          p[a] = 0;
+        }
       for (int a = 0; a < D; ++a) {
         bool ok = true;
         for (int b = 0; b < D; ++b)
@@ -62,8 +67,9 @@ std::vector<ImageFace<D>> image_faces(const IsoGrid<D>& g, const std::vector<Lab
   });
   std::vector<ImageFace<D>> faces;
   local.combine_each([&](std::vector<ImageFace<D>>& f) { faces.insert(faces.end(), f.begin(), f.end()); });
-  // Deterministic order regardless of thread scheduling.
-  std::sort(faces.begin(), faces.end(), [](const ImageFace<D>& x, const ImageFace<D>& y) {
+  // Deterministic order regardless of thread scheduling (a total order on
+  // faces: any sort gives the same result).
+  tbb::parallel_sort(faces.begin(), faces.end(), [](const ImageFace<D>& x, const ImageFace<D>& y) {
     if (x.p != y.p) return x.p < y.p;
     return x.axis < y.axis;
   });
