@@ -93,6 +93,7 @@ template std::vector<ComplexInvariants> complex_invariants<3>(std::vector<Groupe
 template std::vector<ComplexInvariants> complex_invariants<4>(std::vector<GroupedCell<4>>, std::int32_t);
 template std::vector<ComplexInvariants> complex_invariants<2, std::int32_t>(std::vector<GroupedCell<2, std::int32_t>>, std::int32_t);
 template std::vector<ComplexInvariants> complex_invariants<3, std::int32_t>(std::vector<GroupedCell<3, std::int32_t>>, std::int32_t);
+template std::vector<ComplexInvariants> complex_invariants<4, std::int32_t>(std::vector<GroupedCell<4, std::int32_t>>, std::int32_t);
 
 }  // namespace detail
 }  // namespace hord

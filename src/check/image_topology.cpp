@@ -30,6 +30,74 @@ std::int64_t linear(const IVec<D>& i, const IVec<D>& dims) {
 
 }  // namespace
 
+// Interfaces and material boundaries: voxel faces (pixel edges) between
+// different labels; each face as a closed quad (segment) of lattice points,
+// numbered in `pdims` with ids of type Id (32 bits when they fit: half the
+// memory of the largest structure here).
+template <int D, class Id>
+void add_interfaces(TopologyInvariants& out, const IsoGrid<D>& g, const std::vector<Label>& lab, Label background,
+                    const IVec<D>& pdims) {
+  using detail::GroupedCell;
+  constexpr int K = D == 3 ? 4 : 2;
+  auto id_of = [&](const IVec<D>& c) { return static_cast<Id>(linear<D>(c, pdims)); };
+  struct Face {
+    Label lo, hi;
+    std::array<Id, K> v;
+  };
+  std::vector<Face> faces;
+  for (const auto& f : detail::image_faces(g, lab, background)) {
+    Face q{std::min(f.below, f.above), std::max(f.below, f.above), {}};
+    IVec<D> c = f.p;
+    if constexpr (D == 3) {
+      const int b = (f.axis + 1) % 3, cc = (f.axis + 2) % 3;
+      q.v[0] = id_of(c);
+      c[b] += 1;
+      q.v[1] = id_of(c);
+      c[cc] += 1;
+      q.v[2] = id_of(c);
+      c[b] -= 1;
+      q.v[3] = id_of(c);
+    } else {
+      q.v[0] = id_of(c);
+      c[1 - f.axis] += 1;
+      q.v[1] = id_of(c);
+    }
+    faces.push_back(q);
+  }
+
+  // Groups: one per label pair, one per material boundary.
+  std::map<std::pair<Label, Label>, std::int32_t> pair_group;
+  for (const auto& f : faces) pair_group.emplace(std::make_pair(f.lo, f.hi), 0);
+  std::int32_t ng = 0;
+  for (auto& [key, id] : pair_group) id = ng++;
+  std::vector<std::int32_t> bnd_group(kMaxLabel + 1, -1);
+  for (const auto& m : out.materials) bnd_group[static_cast<std::size_t>(m.label)] = ng++;
+  std::vector<std::int64_t> group_facets(static_cast<std::size_t>(ng), 0);
+  std::vector<GroupedCell<K, Id>> cells;
+  cells.reserve(faces.size() * 3);
+  std::pair<Label, Label> last_pair{1, 0};  // no face has lo > hi
+  std::int32_t last_group = -1;
+  for (const auto& f : faces) {
+    if (last_pair != std::make_pair(f.lo, f.hi)) last_pair = {f.lo, f.hi}, last_group = pair_group[last_pair];
+    const std::int32_t pg = last_group;
+    cells.push_back({pg, f.v});
+    for (Label l : {f.lo, f.hi})
+      if (l != background) cells.push_back({bnd_group[l], f.v});
+  }
+  faces = {};
+  for (const auto& c : cells) ++group_facets[static_cast<std::size_t>(c.group)];
+  auto inv = detail::complex_invariants<K, Id>(std::move(cells), ng);
+  for (const auto& [key, id] : pair_group) {
+    InterfaceTopology t;
+    t.a = key.first;
+    t.b = key.second;
+    t.facets = group_facets[static_cast<std::size_t>(id)];
+    t.complex = inv[static_cast<std::size_t>(id)];
+    out.interfaces.push_back(t);
+  }
+  for (auto& m : out.materials) m.boundary = inv[static_cast<std::size_t>(bnd_group[static_cast<std::size_t>(m.label)])];
+}
+
 template <int D>
 TopologyInvariants image_topology(const IsoGrid<D>& g, Label background) {
   using detail::GroupedCell;
@@ -230,65 +298,10 @@ TopologyInvariants image_topology(const IsoGrid<D>& g, Label background) {
   for (auto& m : out.materials) std::sort(m.region.euler.begin(), m.region.euler.end());
   comp = {};
 
-  // Interfaces and material boundaries: voxel faces (pixel edges) between
-  // different labels; each face as a closed quad (segment) of lattice points.
-  constexpr int K = D == 3 ? 4 : 2;
-  struct Face {
-    Label lo, hi;
-    std::array<std::int64_t, K> v;
-  };
-  std::vector<Face> faces;
-  for (const auto& f : detail::image_faces(g, lab, background)) {
-    Face q{std::min(f.below, f.above), std::max(f.below, f.above), {}};
-    IVec<D> c = f.p;
-    if constexpr (D == 3) {
-      const int b = (f.axis + 1) % 3, cc = (f.axis + 2) % 3;
-      q.v[0] = linear<D>(c, pdims);
-      c[b] += 1;
-      q.v[1] = linear<D>(c, pdims);
-      c[cc] += 1;
-      q.v[2] = linear<D>(c, pdims);
-      c[b] -= 1;
-      q.v[3] = linear<D>(c, pdims);
-    } else {
-      q.v[0] = linear<D>(c, pdims);
-      c[1 - f.axis] += 1;
-      q.v[1] = linear<D>(c, pdims);
-    }
-    faces.push_back(q);
-  }
-
-  // Groups: one per label pair, one per material boundary.
-  std::map<std::pair<Label, Label>, std::int32_t> pair_group;
-  for (const auto& f : faces) pair_group.emplace(std::make_pair(f.lo, f.hi), 0);
-  std::int32_t ng = 0;
-  for (auto& [key, id] : pair_group) id = ng++;
-  std::vector<std::int32_t> bnd_group(kMaxLabel + 1, -1);
-  for (const auto& m : out.materials) bnd_group[static_cast<std::size_t>(m.label)] = ng++;
-  std::vector<std::int64_t> group_facets(static_cast<std::size_t>(ng), 0);
-  std::vector<GroupedCell<K>> cells;
-  cells.reserve(faces.size() * 3);
-  std::pair<Label, Label> last_pair{1, 0};  // no face has lo > hi
-  std::int32_t last_group = -1;
-  for (const auto& f : faces) {
-    if (last_pair != std::make_pair(f.lo, f.hi)) last_pair = {f.lo, f.hi}, last_group = pair_group[last_pair];
-    const std::int32_t pg = last_group;
-    cells.push_back({pg, f.v});
-    for (Label l : {f.lo, f.hi})
-      if (l != background) cells.push_back({bnd_group[l], f.v});
-  }
-  faces = {};
-  for (const auto& c : cells) ++group_facets[static_cast<std::size_t>(c.group)];
-  auto inv = detail::complex_invariants<K>(std::move(cells), ng);
-  for (const auto& [key, id] : pair_group) {
-    InterfaceTopology t;
-    t.a = key.first;
-    t.b = key.second;
-    t.facets = group_facets[static_cast<std::size_t>(id)];
-    t.complex = inv[static_cast<std::size_t>(id)];
-    out.interfaces.push_back(t);
-  }
-  for (auto& m : out.materials) m.boundary = inv[static_cast<std::size_t>(bnd_group[static_cast<std::size_t>(m.label)])];
+  if (npoints < (std::int64_t(1) << 31))
+    add_interfaces<D, std::int32_t>(out, g, lab, background, pdims);
+  else
+    add_interfaces<D, std::int64_t>(out, g, lab, background, pdims);
   return out;
 }
 
