@@ -7,6 +7,8 @@
 #pragma once
 #include <array>
 #include <cstdint>
+#include <map>
+#include <utility>
 #include <vector>
 
 #include "hord/topology.hpp"
@@ -25,6 +27,24 @@ struct GroupedCell {
 
 template <int K, class Id = std::int64_t>
 std::vector<ComplexInvariants> complex_invariants(std::vector<GroupedCell<K, Id>> cells, std::int32_t num_groups);
+
+// The interfaces' records, in the order of their label pairs: each pair's
+// group in `inv` (complex_invariants' result) and its facet count.
+template <class L>
+std::vector<InterfaceTopology> interface_topologies(const std::map<std::pair<L, L>, std::int32_t>& pair_group,
+                                                    const std::vector<std::int64_t>& group_facets,
+                                                    const std::vector<ComplexInvariants>& inv) {
+  std::vector<InterfaceTopology> out;
+  for (const auto& [key, id] : pair_group) {
+    InterfaceTopology t;
+    t.a = key.first;
+    t.b = key.second;
+    t.facets = group_facets[static_cast<std::size_t>(id)];
+    t.complex = inv[static_cast<std::size_t>(id)];
+    out.push_back(t);
+  }
+  return out;
+}
 
 // Union-find with path halving, on a flat array.
 struct UnionFind {

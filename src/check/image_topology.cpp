@@ -87,14 +87,7 @@ void add_interfaces(TopologyInvariants& out, const IsoGrid<D>& g, const std::vec
   faces = {};
   for (const auto& c : cells) ++group_facets[static_cast<std::size_t>(c.group)];
   auto inv = detail::complex_invariants<K, Id>(std::move(cells), ng);
-  for (const auto& [key, id] : pair_group) {
-    InterfaceTopology t;
-    t.a = key.first;
-    t.b = key.second;
-    t.facets = group_facets[static_cast<std::size_t>(id)];
-    t.complex = inv[static_cast<std::size_t>(id)];
-    out.interfaces.push_back(t);
-  }
+  out.interfaces = detail::interface_topologies(pair_group, group_facets, inv);
   for (auto& m : out.materials) m.boundary = inv[static_cast<std::size_t>(bnd_group[static_cast<std::size_t>(m.label)])];
 }
 

@@ -186,14 +186,7 @@ TopologyInvariants topology_of(const Mesh<D>& mesh, std::int32_t background, con
   std::vector<std::int64_t> group_facets(static_cast<std::size_t>(ng), 0);
   for (const auto& c : cells) ++group_facets[static_cast<std::size_t>(c.group)];
   auto inv = detail::complex_invariants<D, std::int32_t>(std::move(cells), ng);
-  for (const auto& [key, id] : pair_group) {
-    InterfaceTopology t;
-    t.a = key.first;
-    t.b = key.second;
-    t.facets = group_facets[static_cast<std::size_t>(id)];
-    t.complex = inv[static_cast<std::size_t>(id)];
-    out.interfaces.push_back(t);
-  }
+  out.interfaces = detail::interface_topologies(pair_group, group_facets, inv);
   for (auto& m : out.materials) m.boundary = inv[static_cast<std::size_t>(bnd_group[m.label])];
   return out;
 }

@@ -30,7 +30,7 @@ namespace {
 double now() {
   return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
 }
-// HORD_DEBUG: the process's memory at a step of the loop (for the cost model).
+// HORD_DEBUG or HORD_MEMORY: the process's memory at a step of the loop (for the cost model).
 void debug_memory(const char* step) {
   if (std::getenv("HORD_DEBUG") || std::getenv("HORD_MEMORY"))
     fmt::print(stderr, "  memory after {}: {:.0f} MB now, {:.0f} MB peak\n", step, static_cast<double>(current_rss_kb()) / 1024.0,
