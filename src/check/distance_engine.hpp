@@ -99,7 +99,7 @@ struct FaceTargets {
       const auto& f = faces[static_cast<std::size_t>(ids[k])];
       axis[k] = f.axis;
       pos[k] = f.p;
-      const BoxFace<D> r = rect(f.axis, f.p, f.p);
+      const BoxFace<D> r = rect_of(k);
       lo[k] = r.lo;
       hi[k] = r.hi;
       if (!grid) members.insert(key(f.axis, f.p));

@@ -28,8 +28,6 @@ std::int64_t linear(const IVec<D>& i, const IVec<D>& dims) {
   return k;
 }
 
-}  // namespace
-
 // Interfaces and material boundaries: voxel faces (pixel edges) between
 // different labels; each face as a closed quad (segment) of lattice points,
 // numbered in `pdims` with ids of type Id (32 bits when they fit: half the
@@ -91,9 +89,10 @@ void add_interfaces(TopologyInvariants& out, const IsoGrid<D>& g, const std::vec
   for (auto& m : out.materials) m.boundary = inv[static_cast<std::size_t>(bnd_group[static_cast<std::size_t>(m.label)])];
 }
 
+}  // namespace
+
 template <int D>
 TopologyInvariants image_topology(const IsoGrid<D>& g, Label background) {
-  using detail::GroupedCell;
   const IVec<D> dims = g.dims;
   const std::int64_t n = g.size();
   TopologyInvariants out;

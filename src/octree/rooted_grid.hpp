@@ -14,6 +14,17 @@ namespace hord::octree {
 template <int D>
 using Lattice = std::array<std::int32_t, D>;  // half-voxel units, root-local
 
+// A 3D lattice point packed in 21 bits per coordinate, x highest: the integer
+// order is the lexicographic order of the points (root-local coordinates are
+// in [0, 2^21)), so sorting keys sorts the points, at a fraction of the cost.
+inline std::uint64_t ordered_key(const Lattice<3>& p) {
+  return static_cast<std::uint64_t>(p[0]) << 42 | static_cast<std::uint64_t>(p[1]) << 21 | static_cast<std::uint64_t>(p[2]);
+}
+inline Lattice<3> from_ordered_key(std::uint64_t k) {
+  constexpr std::uint64_t m = (std::uint64_t(1) << 21) - 1;
+  return {static_cast<std::int32_t>(k >> 42), static_cast<std::int32_t>((k >> 21) & m), static_cast<std::int32_t>(k & m)};
+}
+
 template <int D>
 struct RootedGrid {
   const IsoGrid<D>* grid = nullptr;

@@ -535,27 +535,17 @@ FacePartition face_partition(const std::array<bool, 4>& mid, const std::array<st
 }
 
 std::vector<SectorEdge> sector_edges(const std::vector<Sector>& sec, bool* closed) {
-  // Edges keyed by their ends packed in 21 bits per coordinate, x highest, so
-  // the integer order is the lexicographic order of the points (lattice
-  // coordinates are root-local, in [0, 2^21)): the same order as sorting the
-  // points themselves, at a fraction of the cost.
+  // Edges keyed by their ends' ordered keys: sorted as the points would be.
   struct E {
     std::uint64_t a, b;
     int s;
     bool operator<(const E& o) const { return a != o.a ? a < o.a : (b != o.b ? b < o.b : s < o.s); }
   };
-  auto key = [](const Lattice<3>& p) {
-    return static_cast<std::uint64_t>(p[0]) << 42 | static_cast<std::uint64_t>(p[1]) << 21 | static_cast<std::uint64_t>(p[2]);
-  };
-  auto point = [](std::uint64_t k) {
-    constexpr std::uint64_t m = (std::uint64_t(1) << 21) - 1;
-    return Lattice<3>{static_cast<std::int32_t>(k >> 42), static_cast<std::int32_t>((k >> 21) & m), static_cast<std::int32_t>(k & m)};
-  };
   thread_local std::vector<E> es;
   es.clear();
   es.reserve(sec.size() * 3);
   auto add = [&](const Lattice<3>& x, const Lattice<3>& y, int k) {
-    const std::uint64_t kx = key(x), ky = key(y);
+    const std::uint64_t kx = octree::ordered_key(x), ky = octree::ordered_key(y);
     es.push_back(kx < ky ? E{kx, ky, k} : E{ky, kx, k});
   };
   for (std::size_t k = 0; k < sec.size(); ++k) {
@@ -570,7 +560,7 @@ std::vector<SectorEdge> sector_edges(const std::vector<Sector>& sec, bool* close
   for (std::size_t i = 0; i < es.size();) {
     std::size_t j = i + 1;
     while (j < es.size() && es[j].a == es[i].a && es[j].b == es[i].b) ++j;
-    if (j - i == 2) out.push_back({point(es[i].a), point(es[i].b), es[i].s, es[i + 1].s});
+    if (j - i == 2) out.push_back({octree::from_ordered_key(es[i].a), octree::from_ordered_key(es[i].b), es[i].s, es[i + 1].s});
     else ok = false;
     i = j;
   }

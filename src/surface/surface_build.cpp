@@ -31,11 +31,6 @@ i128 side_of(const Lattice<3>& a, const Lattice<3>& b, const Lattice<3>& c, cons
 std::uint64_t pack(const Lattice<3>& p) {
   return static_cast<std::uint64_t>(p[0]) | static_cast<std::uint64_t>(p[1]) << 21 | static_cast<std::uint64_t>(p[2]) << 42;
 }
-// The same fields with x highest: ordered as the coordinate arrays are
-// (coordinates are below 2^21, as pack assumes).
-std::uint64_t order_key(const Lattice<3>& p) {
-  return static_cast<std::uint64_t>(p[0]) << 42 | static_cast<std::uint64_t>(p[1]) << 21 | static_cast<std::uint64_t>(p[2]);
-}
 }  // namespace
 
 LatticeSurface build_surface(const LinearTree<3>& t, const Analysis& an) {
@@ -95,8 +90,8 @@ LatticeSurface build_surface(const LinearTree<3>& t, const Analysis& an) {
     }
   });
   // Deterministic order, whatever the scheduling: by the sorted vertices, then
-  // by everything else (so only identical triangles tie). The vertices are
-  // packed with x highest: the same order as comparing them as arrays.
+  // by everything else (so only identical triangles tie). The vertices as
+  // ordered keys: the same order as comparing them as arrays.
   struct Keyed {
     std::array<std::uint64_t, 3> key;
     std::uint32_t chunk, index;
@@ -107,7 +102,7 @@ LatticeSurface build_surface(const LinearTree<3>& t, const Analysis& an) {
   tbb::parallel_for(std::size_t(0), chunks.size(), [&](std::size_t c) {
     for (std::size_t k = 0; k < chunks[c].size(); ++k) {
       Keyed& o = order[first[c] + k];
-      for (int j = 0; j < 3; ++j) o.key[static_cast<std::size_t>(j)] = order_key(chunks[c][k].v[static_cast<std::size_t>(j)]);
+      for (int j = 0; j < 3; ++j) o.key[static_cast<std::size_t>(j)] = octree::ordered_key(chunks[c][k].v[static_cast<std::size_t>(j)]);
       std::sort(o.key.begin(), o.key.end());
       o.chunk = static_cast<std::uint32_t>(c), o.index = static_cast<std::uint32_t>(k);
     }
