@@ -96,6 +96,13 @@ TEST(Bvh, NearestAndOverlapAgreeWithBruteForce) {
       for (int a = 0; a < 3; ++a) hit &= !(b.hi[i][a] < lo[a] || b.lo[i][a] > hi[a]);
       return hit;
     };
+    // any_within: is some box within r? (and it stops early: not observable here)
+    for (double r : {0.0, 0.5, 1.0, 2.0, 4.0}) {
+      int calls = 0;
+      const bool any = t.any_within(p, [&](std::int32_t i) { ++calls; return d2(i); }, [&](double x2) { return x2 <= r * r; });
+      EXPECT_EQ(any, best <= r * r) << q << " " << r;
+      EXPECT_LE(calls, 50000);
+    }
     // Candidates: every overlapping box once, plus some others of their leaves.
     std::vector<int> found(50000, 0);
     t.overlapping(lo, hi, [&](std::int32_t i) { ++found[static_cast<std::size_t>(i)]; });
@@ -205,6 +212,87 @@ TEST(CertifyPiece, CoveringRadiusBoundsTheDistanceToTheNearestCorner) {
   detail::engine::SimplexPiece<2> seg;
   seg.c = {P<2>{1, 1}, P<2>{4, 5}};
   EXPECT_DOUBLE_EQ(seg.covering_radius(), 2.5);
+}
+
+// The engine's certify_piece skips the nearest search when some target is
+// near enough for the centre test, and reuses the nearest targets of corners
+// it probed before. Its decisions must be those of the plain procedure (the
+// nearest of every centre and corner searched afresh), written out here.
+template <class Piece, class Targets>
+bool plain_certify(const Piece& piece, const Targets& targets, double bound, double tol) {
+  using namespace detail::engine;
+  std::vector<std::pair<Piece, int>> stack{{piece, 0}};
+  while (!stack.empty()) {
+    auto [p, depth] = stack.back();
+    stack.pop_back();
+    const P<3> m = p.centre();
+    const double rad = radius<3>(p.c, m);
+    const auto [d2, id] = targets.nearest(m);
+    const double d = std::sqrt(d2);
+    if (d > bound) return false;
+    double u = std::min(targets.upper(p.c, id), d + rad);
+    if (u > bound) {
+      double far = 0;
+      for (const auto& c : p.c) {
+        const auto [cd2, cid] = targets.nearest(c);
+        const double cd = std::sqrt(cd2);
+        if (cd > bound) return false;
+        far = std::max(far, cd);
+        u = std::min(u, targets.upper(p.c, cid));
+      }
+      u = std::min(u, far + p.covering_radius());
+    }
+    if (u <= bound) continue;
+    if (rad <= 0.5 * tol || depth >= kMaxDepth) return false;
+    p.split([&, next = depth + 1](const Piece& q) { stack.emplace_back(q, next); });
+  }
+  return true;
+}
+
+TEST(CertifyPiece, DecidesLikeThePlainProcedure) {
+  // A wavy terrain of triangles (the targets) and random triangles and
+  // rectangles above it, at bounds around their distances.
+  const int n = 40;
+  std::vector<Vec<3>> pts;
+  std::vector<std::array<std::int64_t, 3>> ipts;
+  auto height = [](int x, int y) { return ((x * 7 + y * 3) % 5) / 2; };
+  for (int y = 0; y <= n; ++y)
+    for (int x = 0; x <= n; ++x) {
+      pts.push_back({double(x), double(y), double(height(x, y))});
+      ipts.push_back({x, y, height(x, y)});
+    }
+  auto id = [&](int x, int y) { return static_cast<std::int32_t>(x + (n + 1) * y); };
+  std::vector<detail::MeshFacet<3>> facets;
+  std::vector<std::int32_t> ids;
+  for (int y = 0; y < n; ++y)
+    for (int x = 0; x < n; ++x) {
+      facets.push_back({1, 0, {id(x, y), id(x + 1, y), id(x + 1, y + 1)}});
+      facets.push_back({1, 0, {id(x, y), id(x + 1, y + 1), id(x, y + 1)}});
+    }
+  for (std::size_t k = 0; k < facets.size(); ++k) ids.push_back(static_cast<std::int32_t>(k));
+  detail::engine::FacetTargets<3> targets;
+  targets.build(facets, ids, pts, ipts, 0.0);
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<double> xy(2, 38), z(0, 4), side(0.5, 6), bound(0.6, 2.5);
+  int yes = 0, no = 0;
+  std::vector<std::pair<detail::engine::SimplexPiece<3>, int>> tstack;
+  std::vector<std::pair<detail::engine::BoxPiece<3>, int>> bstack;
+  for (int k = 0; k < 1500; ++k) {
+    const double b = bound(rng);
+    detail::engine::SimplexPiece<3> t;
+    const P<3> o{xy(rng), xy(rng), z(rng)};
+    for (auto& v : t.c) v = {o[0] + side(rng), o[1] + side(rng), o[2] + z(rng) - 2};
+    const bool got = detail::engine::certify_piece<3>(t, targets, b, 1e-3, tstack);
+    ASSERT_EQ(got, plain_certify(t, targets, b, 1e-3)) << k;
+    (got ? yes : no)++;
+    const double w = side(rng), h = side(rng);
+    const auto r = detail::engine::BoxPiece<3>::from(geom::BoxFace<3>{2, o[2], {o[0], o[1], o[2]}, {o[0] + w, o[1] + h, o[2]}});
+    const bool got_box = detail::engine::certify_piece<3>(r, targets, b, 1e-3, bstack);
+    ASSERT_EQ(got_box, plain_certify(r, targets, b, 1e-3)) << k;
+    (got_box ? yes : no)++;
+  }
+  EXPECT_GT(yes, 300);
+  EXPECT_GT(no, 300);
 }
 
 }  // namespace

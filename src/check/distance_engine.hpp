@@ -129,6 +129,10 @@ struct FaceTargets {
   std::pair<double, std::int32_t> nearest(const P<D>& q) const {
     return bvh.nearest(q, [&](std::int32_t i) { return geom::point_boxface_dist2<D>(q, rect_of(static_cast<std::size_t>(i))); });
   }
+  template <class Near>
+  bool any_within(const P<D>& q, Near&& near) const {
+    return bvh.any_within(q, [&](std::int32_t i) { return geom::point_boxface_dist2<D>(q, rect_of(static_cast<std::size_t>(i))); }, near);
+  }
 
   template <std::size_t N>
   double upper(const std::array<P<D>, N>& corners, std::int32_t id) const {
@@ -316,6 +320,10 @@ struct FacetTargets {
   std::pair<double, std::int32_t> nearest(const P<D>& q) const {
     return bvh.nearest(q, [&](std::int32_t i) { return facet_dist2<D>(q, tri[static_cast<std::size_t>(i)]); });
   }
+  template <class Near>
+  bool any_within(const P<D>& q, Near&& near) const {
+    return bvh.any_within(q, [&](std::int32_t i) { return facet_dist2<D>(q, tri[static_cast<std::size_t>(i)]); }, near);
+  }
 
   template <std::size_t N>
   double upper(const std::array<P<D>, N>& corners, std::int32_t id) const {
@@ -447,6 +455,28 @@ double radius(const std::array<P<D>, N>& c, const P<D>& m) {
   return std::sqrt(r);
 }
 
+// targets.nearest(q), remembered for the last points asked: a split's
+// children share their corners with it and with each other (and a box's
+// centre is a corner of its four children), so in a branch and bound most
+// corners were probed already. nearest() is a function of the point, so the
+// answers are the same as asking again.
+template <int D>
+struct RecentNearest {
+  static constexpr int kSize = 32;
+  std::array<P<D>, kSize> at;
+  std::array<std::pair<double, std::int32_t>, kSize> found;
+  int filled = 0, next = 0;
+  template <class Targets>
+  std::pair<double, std::int32_t> operator()(const Targets& targets, const P<D>& q) {
+    for (int k = 0; k < filled; ++k)
+      if (at[static_cast<std::size_t>(k)] == q) return found[static_cast<std::size_t>(k)];
+    const auto r = targets.nearest(q);
+    at[static_cast<std::size_t>(next)] = q, found[static_cast<std::size_t>(next)] = r;
+    next = (next + 1) % kSize, filled = std::min(filled + 1, kSize);
+    return r;
+  }
+};
+
 // h(sources, targets) with a certified bracket.
 template <int D, class Piece, class Targets>
 DirectedDistance directed(const std::vector<Piece>& sources, const Targets& targets, double tol) {
@@ -530,6 +560,7 @@ DirectedDistance directed(const std::vector<Piece>& sources, const Targets& targ
           low = std::max(low, d);
           best_here.offer(d, q);
         };
+        RecentNearest<D> recent;
         stack.clear();
         sources[i].split([&](const Piece& p) { stack.emplace_back(p, 1); });
         while (!stack.empty()) {
@@ -537,13 +568,13 @@ DirectedDistance directed(const std::vector<Piece>& sources, const Targets& targ
           stack.pop_back();
           const P<D> m = p.centre();
           const double rad = radius<D>(p.c, m);
-          const auto [d2, id] = targets.nearest(m);
+          const auto [d2, id] = recent(targets, m);
           const double d = std::sqrt(d2);
           see(d, m);
           double u = std::min(targets.upper(p.c, id), d + rad);
           if (u > low + tol) {
             for (const auto& c : p.c) {
-              const auto [cd2, cid] = targets.nearest(c);
+              const auto [cd2, cid] = recent(targets, c);
               see(std::sqrt(cd2), c);
               u = std::min(u, targets.upper(p.c, cid));
             }
@@ -576,6 +607,8 @@ template <int D, class Piece, class Targets>
 bool certify_piece(const Piece& piece, const Targets& targets, double bound, double tol,
                    std::vector<std::pair<Piece, int>>& stack) {
   if (targets.bvh.nodes.empty()) return false;
+  RecentNearest<D> recent;
+  auto nearest = [&](const P<D>& q) { return recent(targets, q); };
   stack.clear();
   stack.emplace_back(piece, 0);
   while (!stack.empty()) {
@@ -583,7 +616,11 @@ bool certify_piece(const Piece& piece, const Targets& targets, double bound, dou
     stack.pop_back();
     const P<D> m = p.centre();
     const double rad = radius<D>(p.c, m);
-    const auto [d2, id] = targets.nearest(m);
+    // Certified by the centre's distance if any target is near enough: found
+    // without searching for the nearest (which would certify too, by the
+    // same test, since sqrt and + are monotone).
+    if (targets.any_within(m, [&](double x2) { return std::sqrt(x2) + rad <= bound; })) continue;
+    const auto [d2, id] = nearest(m);
     const double d = std::sqrt(d2);
     if (d > bound) return false;  // a point of the piece is certainly too far
     double u = std::min(targets.upper(p.c, id), d + rad);
@@ -592,7 +629,7 @@ bool certify_piece(const Piece& piece, const Targets& targets, double bound, dou
       // corner's distance plus the covering radius (nearest corner).
       double far = 0;
       for (const auto& c : p.c) {
-        const auto [cd2, cid] = targets.nearest(c);
+        const auto [cd2, cid] = nearest(c);
         const double cd = std::sqrt(cd2);
         if (cd > bound) return false;
         far = std::max(far, cd);

@@ -87,6 +87,40 @@ struct Bvh {
     return {best, best_id};
   }
 
+  // Is some primitive at a squared distance d2 with near(d2)? `near` must be
+  // monotone (true at d2 implies true below it): a box is searched only if
+  // near(its distance). Stops at the first such primitive: cheaper than
+  // nearest() when the answer is yes.
+  template <class F, class Near>
+  bool any_within(const P<D>& q, F&& dist2_to, Near&& near) const {
+    if (nodes.empty()) return false;
+    std::int32_t stack[128];
+    int top = 0;
+    if (!near(point_aabb_dist2<D>(q, nodes[0].lo, nodes[0].hi))) return false;
+    stack[top++] = 0;
+    while (top) {
+      const Node& nd = nodes[static_cast<std::size_t>(stack[--top])];
+      if (nd.left < 0) {
+        for (std::int32_t k = nd.begin; k < nd.end; ++k)
+          if (near(dist2_to(order[static_cast<std::size_t>(k)]))) return true;
+        continue;
+      }
+      const Node& l = nodes[static_cast<std::size_t>(nd.left)];
+      const Node& r = nodes[static_cast<std::size_t>(nd.right)];
+      const double dl = point_aabb_dist2<D>(q, l.lo, l.hi), dr = point_aabb_dist2<D>(q, r.lo, r.hi);
+      const bool nl = near(dl), nr = near(dr);
+      // The nearer is searched first.
+      if (dl < dr) {
+        if (nr) stack[top++] = nd.right;
+        if (nl) stack[top++] = nd.left;
+      } else {
+        if (nl) stack[top++] = nd.left;
+        if (nr) stack[top++] = nd.right;
+      }
+    }
+    return false;
+  }
+
   // Calls f(i) for every primitive whose box overlaps [lo, hi] (closed), and
   // for the others of the leaves holding one: candidates, to test exactly.
   template <class F>
