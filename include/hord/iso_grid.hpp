@@ -11,6 +11,7 @@
 // round(dims_a · spacing_a / cell) cells along axis a. For an isotropic image
 // the map is the identity.
 #pragma once
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <vector>
@@ -47,6 +48,24 @@ struct IsoGrid {
     return image->at(i);
   }
   Label at_or(const IVec<D>& j, Label outside) const { return inside(j) ? at(j) : outside; }
+  // at_or of the n cells j, j + e0, ..., j + (n - 1) e0, into out: the row's
+  // other coordinates are tested and mapped once.
+  void row_or(const IVec<D>& j, std::int32_t n, Label outside, Label* out) const {
+    std::int64_t base = 0;  // native index of the row's cell x = 0
+    for (int a = D - 1; a >= 1; --a) {
+      if (j[a] < 0 || j[a] >= dims[a]) {
+        std::fill(out, out + n, outside);
+        return;
+      }
+      base = base * image->dims[a] + (identity ? j[a] : map[a][static_cast<std::size_t>(j[a])]);
+    }
+    base *= image->dims[0];
+    const Label* row = image->labels.data() + base;
+    for (std::int32_t k = 0; k < n; ++k) {
+      const std::int64_t x = j[0] + k;
+      out[k] = x < 0 || x >= dims[0] ? outside : row[identity ? x : map[0][static_cast<std::size_t>(x)]];
+    }
+  }
 
   // u-space (iso cell corners at integers) <-> world.
   Vec<D> u_to_world(const Vec<D>& u) const {

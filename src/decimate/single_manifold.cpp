@@ -81,8 +81,8 @@ bool build_block(const octree::LinearTree<3>& T, const octree::RootedGrid<3>& R,
   B.in.assign(static_cast<std::size_t>(volume), 0);
   std::size_t i = 0;
   for (std::int32_t z = 0; z < B.n[2]; ++z)
-    for (std::int32_t y = 0; y < B.n[1]; ++y)
-      for (std::int32_t x = 0; x < B.n[0]; ++x) B.lab[i++] = R.at({B.lo[0] + x, B.lo[1] + y, B.lo[2] + z});
+    for (std::int32_t y = 0; y < B.n[1]; ++y, i += static_cast<std::size_t>(B.n[0]))
+      R.row({B.lo[0], B.lo[1] + y, B.lo[2] + z}, B.n[0], B.lab.data() + i);
   for (auto l : leaves) {
     const auto a = T.anchor(static_cast<std::size_t>(l));
     const std::int32_t sz = T.leaf_size(static_cast<std::size_t>(l));

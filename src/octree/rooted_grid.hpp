@@ -36,6 +36,12 @@ struct RootedGrid {
     for (int a = 0; a < D; ++a) j[a] = origin[a] + p[a];
     return grid->at_or(j, background);
   }
+  // at() of the n voxels p, p + e0, ..., into out.
+  void row(const Point<D>& p, std::int32_t n, Label* out) const {
+    IVec<D> j{};
+    for (int a = 0; a < D; ++a) j[a] = origin[a] + p[a];
+    grid->row_or(j, n, background, out);
+  }
   // u-space (iso cell corners at integers) of a half-voxel lattice point.
   Vec<D> to_u(const Lattice<D>& l) const {
     Vec<D> u{};
