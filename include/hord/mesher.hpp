@@ -37,6 +37,17 @@ struct MeshOptions {
   // or world units with mm; at least one voxel): octree leaves are at most the
   // largest power of two within it, and no collapse makes a longer edge.
   std::optional<double> max_edge;
+  // Where the whole fill's topology is verified against the image's (with
+  // verify; without it, always in refinement). deferred: by the final check
+  // alone (the decimation preserves the fill's topology, so a fill that
+  // differed shows there); if that check finds a topology mismatch, the image
+  // is meshed again with refinement's verification (MeshResult::reverified).
+  // refinement: before the fill, as without verify.
+  enum class TopologyVerification { deferred, refinement };
+  TopologyVerification topology_verification = TopologyVerification::deferred;
+  // For tests: take the first final check as a topology mismatch (to
+  // exercise the second meshing).
+  bool simulate_topology_mismatch = false;
 };
 
 // D = 3: tetrahedra, surface triangles, octree; D = 2: triangles, boundary
@@ -63,6 +74,9 @@ struct MeshResultOf {
     std::int64_t bytes = 0;
   } decimation_cost;
   std::optional<CheckReport> verification;  // with verify
+  // The final check found a topology mismatch with the verification deferred,
+  // and this is the result of meshing again with refinement's verification.
+  bool reverified = false;
   std::int64_t peak_rss_kb = 0;
   std::vector<std::pair<std::string, std::int64_t>> peak_rss_kb_after;  // peak memory so far, after each stage
 };

@@ -30,6 +30,9 @@ std::size_t surface_size(const surface::Refined2& rf) { return rf.surface.segmen
 fill::LatticeTets fill_tree(surface::Refined& rf, const MeshOptions& o) {
   // Refinement's last topology verification filled the final tree already.
   if (!o.keep_background && !rf.fill.tets.empty()) return std::move(rf.fill);
+  // The fill reads the tree and the analysis's leaves and faces only.
+  rf.surface = {};
+  surface::release_edges(rf.analysis);
   return fill::fill_octree(rf.tree, rf.analysis, o.background, o.keep_background, rf.fill_max_edge);
 }
 fill::LatticeTris fill_tree(surface::Refined2& rf, const MeshOptions& o) {
@@ -67,8 +70,9 @@ void stage_done(MeshResultOf<D>& out, const char* stage, double started) {
   out.peak_rss_kb_after.emplace_back(stage, peak_rss_kb());
 }
 
+// One meshing; verify_in_refinement: refinement verifies the fill's topology.
 template <int D>
-Result<MeshResultOf<D>> mesh_image(const LabelImage<D>& image, const MeshOptions& opt) {
+Result<MeshResultOf<D>> mesh_once(const LabelImage<D>& image, const MeshOptions& opt, bool verify_in_refinement) {
   return catch_failure("mesh", [&]() -> Result<MeshResultOf<D>> {
     const double bound = D == 3 ? kFillDihedralBound : kFillAngleBound2D;
     if (opt.h_im < 0 || opt.h_mi < 0) return Error{"mesh: Hausdorff bounds must be >= 0"};
@@ -79,6 +83,7 @@ Result<MeshResultOf<D>> mesh_image(const LabelImage<D>& image, const MeshOptions
     double t = now();
     const IsoGrid<D> iso = make_iso_grid(image);
     surface::RefineOptions ro = surface::refine_options(opt, iso);
+    ro.verify_topology = verify_in_refinement;
     // The element-size bound in iso voxels: leaves at most that big, and no
     // collapse that makes a longer edge.
     std::optional<double> max_edge_u;
@@ -164,6 +169,21 @@ Result<MeshResultOf<D>> mesh_image(const LabelImage<D>& image, const MeshOptions
   });
 }
 
+template <int D>
+Result<MeshResultOf<D>> mesh_image(const LabelImage<D>& image, const MeshOptions& opt) {
+  const bool deferred = opt.verify && opt.topology_verification == MeshOptions::TopologyVerification::deferred;
+  auto r = mesh_once(image, opt, !deferred);
+  if (!deferred || !r) return r;
+  const bool mismatch = opt.simulate_topology_mismatch || !r->verification->topology_mismatches.empty();
+  if (!mismatch) return r;
+  // The fill's topology differed from the image's (the decimation keeps it):
+  // mesh again, refining where the whole fill differs, as without verify.
+  r = Error{""};
+  r = mesh_once(image, opt, true);
+  if (r) r->reverified = true;
+  return r;
+}
+
 }  // namespace
 
 Result<MeshResult> make_mesh(const Image3& image, const MeshOptions& opt) { return mesh_image(image, opt); }
@@ -192,6 +212,9 @@ nlohmann::json to_json(const MeshResultOf<D>& r, const MeshOptions& o) {
                                      {"edge_length", d.rejected_edge_length}}}};
   }
   j["filled"] = {{cells, r.filled_cells}, {"points", r.filled_points}};
+  j["topology_verification"] = {
+      {"where", o.verify && o.topology_verification == MeshOptions::TopologyVerification::deferred ? "final check" : "refinement"},
+      {"meshed_again", r.reverified}};
   j["output"] = {{cells, r.mesh.cells.size()}, {"points", r.mesh.points.size()}};
   nlohmann::json per = nlohmann::json::object();
   for (const auto& [l, n] : r.cells_per_material) per[std::to_string(l)] = n;

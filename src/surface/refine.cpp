@@ -314,6 +314,7 @@ Refined refine(const IsoGrid<3>& grid, const RefineOptions& opt) {
       // voxels, which are exact).
       // Freed before the peak, the whole fill with its adjacency (a later
       // round checks fidelity in full, and analyses in full).
+      if (!opt.verify_topology) break;
       fidelity_memo = {};
       release_edges(rf.analysis);
       analysed_tree = {};

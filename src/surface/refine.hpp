@@ -36,6 +36,11 @@ struct RefineOptions {
   // Fidelity rounds after the first check only what the refinement changed
   // (FidelityMemo); false checks everything every round (for tests).
   bool incremental_fidelity = true;
+  // Verify the whole fill's topology against the image's before returning
+  // (and refine where it differs). False leaves it to the caller: hord mesh
+  // checks the final mesh anyway, and meshes again with it on if that check
+  // finds a mismatch (MeshOptions::topology_verification).
+  bool verify_topology = true;
   std::function<void(const std::string&, double)> progress;
 };
 

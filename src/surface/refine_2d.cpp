@@ -133,6 +133,7 @@ Refined2 refine_2d(const IsoGrid<2>& grid, const RefineOptions& opt) {
       split_and_balance(split);
       continue;
     }
+    if (!opt.verify_topology) break;
     t = now();
     const std::size_t culprits = topology_splits(rf, image_topo, split);
     t_verify += now() - t;
