@@ -197,10 +197,10 @@ TEST(CheckKnownImageTopology, TheRefinementsInvariantsAreTheNativeImages) {
   // What hord mesh's refinement computed and passed on to its check equals
   // what the check computes itself from the native voxels, for isotropic and
   // anisotropic images.
-  int k = 0;
+  int trial = 0;
   for (const char* name : {"linked_tori", "cavity", "pinches", "voronoi"}) {
     auto im = phantom<3>(name, 20);
-    if (k++ % 2) im.frame.spacing = {1.0, 1.0, 1.6};
+    if (trial++ % 2) im.frame.spacing = {1.0, 1.0, 1.6};
     MeshOptions mo;
     mo.h_im = mo.h_mi = 1.0;
     const auto r = make_mesh(im, mo);

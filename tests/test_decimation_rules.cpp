@@ -1801,6 +1801,75 @@ TEST(FidelityWitnesses, ImageToMeshAcceptsAMoveInsideAFlatFaceAndCommitUpdatesTh
   EXPECT_TRUE(again.empty());
 }
 
+TEST(FidelityWitnesses, ImageToMeshAnswersTheSameWhicheverEntryIsTriedFirst) {
+  // Every boundary vertex a of the box towards every neighbour b, in the
+  // whole mesh and in small regions (so that some entries reach outside):
+  // the answer and the updates must not depend on the hint `failed` (the
+  // entry tried first), and a refusal leaves in it an entry that fails.
+  auto c = box_case();
+  const State& s = *c->f->s;
+  const auto tris = interface_triangles(s);
+  std::vector<std::int32_t> boundary;
+  for (const auto& m : tris) boundary.insert(boundary.end(), {m.t.a, m.t.b, m.t.c});
+  sort_unique(boundary);
+  int no = 0, yes = 0, unknown = 0, hinted_refusals = 0;
+  auto same = [](const auto& x, const auto& y) {
+    if (x.size() != y.size()) return false;
+    for (std::size_t k = 0; k < x.size(); ++k) {
+      const auto &e = x[k].second, &f = y[k].second;
+      if (x[k].first != y[k].first || e.n != f.n || e.face != f.face) return false;
+      for (int j = 0; j < e.n; ++j)
+        if (!(e.w[static_cast<std::size_t>(j)] == f.w[static_cast<std::size_t>(j)])) return false;
+    }
+    return true;
+  };
+  for (std::int32_t a : boundary) {
+    if (c->fw.frozen(a)) continue;
+    const Star sa = star_of(s, a);
+    std::vector<std::int32_t> nbrs;
+    for (const auto& f : sa.faces) nbrs.insert(nbrs.end(), {f.x, f.y});
+    sort_unique(nbrs);
+    const auto entries = c->fw.entries_through(a);
+    for (std::int32_t b : nbrs) {
+      const Star sb = star_of(s, b);
+      const auto moved = moved_of(sa, b);
+      for (int reach : {0, 3, 6}) {
+        Region r;
+        if (reach > 0) {
+          r.everything = false;
+          for (int x = 0; x < 3; ++x) r.lo[x] = s.pts[static_cast<std::size_t>(a)][x] - reach, r.hi[x] = s.pts[static_cast<std::size_t>(a)][x] + reach;
+        }
+        std::vector<std::pair<std::int32_t, WitnessEntry>> plain;
+        const Tri want = c->fw.image_to_mesh(s, a, sb, moved, r, plain);
+        (want == Tri::no ? no : want == Tri::yes ? yes : unknown)++;
+        std::vector<std::int32_t> hints{-1};
+        hints.insert(hints.end(), entries.begin(), entries.end());
+        for (std::int32_t h : hints) {
+          std::int32_t failed = h;
+          std::vector<std::pair<std::int32_t, WitnessEntry>> got;
+          ASSERT_EQ(c->fw.image_to_mesh(s, a, sb, moved, r, got, &failed), want) << a << " -> " << b << " hint " << h;
+          if (want == Tri::no) {
+            // The entry left in the hint fails on its own: tried first, it refuses at once.
+            std::int32_t again = failed;
+            std::vector<std::pair<std::int32_t, WitnessEntry>> none;
+            ASSERT_GE(failed, 0);
+            EXPECT_EQ(c->fw.image_to_mesh(s, a, sb, moved, r, none, &again), Tri::no);
+            EXPECT_EQ(again, failed);
+            hinted_refusals += h >= 0;
+          } else {
+            EXPECT_TRUE(same(got, plain)) << a << " -> " << b << " hint " << h;
+            EXPECT_EQ(failed, h);
+          }
+        }
+      }
+    }
+  }
+  EXPECT_GT(no, 20);
+  EXPECT_GT(yes, 20);
+  EXPECT_GT(unknown, 5);
+  EXPECT_GT(hinted_refusals, 20);
+}
+
 // ===========================================================================
 // single_manifold: single_manifold, LeafMemberships
 

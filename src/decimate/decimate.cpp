@@ -82,6 +82,7 @@ struct Decimator {
   LeafMemberships leaves;
   OuterBoundary outer;
   std::vector<std::int32_t> hint;     // per vertex: the tetrahedron that failed its last quality test
+  std::vector<std::int32_t> failed_entry;  // per vertex: the witness entry that failed its last h(I,M) test
   std::vector<char> dead;
   std::vector<std::uint64_t> changed;  // per vertex: when its star last changed (phase << 32 | step)
   std::vector<std::uint64_t> tried;    // per vertex: when its edges were last all tried
@@ -107,6 +108,7 @@ struct Decimator {
     for (std::size_t t = 0; t < s.tets.size(); ++t)
       for (auto v : s.tets[t]) s.inc.add(static_cast<std::size_t>(v), static_cast<std::int32_t>(t));
     hint.assign(s.pts.size(), -1);
+    failed_entry.assign(s.pts.size(), -1);
     dead.assign(s.pts.size(), 0);
     changed.assign(s.pts.size(), 1);  // > tried: every vertex starts as a candidate
     tried.assign(s.pts.size(), 0);
@@ -158,7 +160,7 @@ struct Decimator {
       // attempts as h(M,I) (177 K against 63 K), after h(M,I) had cost 59 K
       // cycles each. The outcome is the one of the other order: an attempt
       // h(I,M) cannot decide here (deferred) is still refused if h(M,I) fails.
-      const Tri im = fidelity.image_to_mesh(s, a, w.b, w.moved, r, w.updates);
+      const Tri im = fidelity.image_to_mesh(s, a, w.b, w.moved, r, w.updates, &failed_entry[static_cast<std::size_t>(a)]);
       if (im == Tri::no) return kImageToMesh;
       w.lap(6);
       if (!fidelity.mesh_to_image_ok(s, w.moved)) return kMeshToImage;
@@ -388,8 +390,8 @@ struct Decimator {
     auto sec = [&](std::uint64_t c) { return static_cast<double>(c) / tsc; };
     st.seconds = {{"setup_fidelity", sec(c1 - c0)}, {"setup_leaves", sec(c2 - c1)}, {"setup_outer", sec(c3 - c2)},
                   {"collapses", sec(c4 - c3)}};
-    // Points: lattice and u-space positions, hint, dead, changed, tried, deferred; tetrahedra: vertices, label, alive.
-    const std::size_t point_bytes = s.pts.size() * (sizeof(L3) + sizeof(Vec<3>) + 4 + 1 + 8 + 8 + 1);
+    // Points: lattice and u-space positions, hint, failed entry, dead, changed, tried, deferred; tetrahedra: vertices, label, alive.
+    const std::size_t point_bytes = s.pts.size() * (sizeof(L3) + sizeof(Vec<3>) + 4 + 4 + 1 + 8 + 8 + 1);
     const std::size_t tet_bytes = s.tets.size() * (sizeof(s.tets[0]) + 4 + 1);
     st.bytes = static_cast<std::int64_t>(point_bytes + tet_bytes + s.inc.bytes() + fidelity.bytes() + leaves.bytes() + outer.bytes() +
                                          refusals.bytes());

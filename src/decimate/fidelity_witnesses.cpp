@@ -321,11 +321,20 @@ bool FidelityWitnesses::mesh_to_image_ok(const State& s, const std::vector<Moved
 }
 
 Tri FidelityWitnesses::image_to_mesh(const State& s, std::int32_t a, const Star& b, const std::vector<MovedTriangle>& moved,
-                                     const Region& r, std::vector<std::pair<std::int32_t, WitnessEntry>>& updates) const {
+                                     const Region& r, std::vector<std::pair<std::int32_t, WitnessEntry>>& updates,
+                                     std::int32_t* failed) const {
   updates.clear();
   std::vector<std::int32_t> affected(entries_of_.begin(static_cast<std::size_t>(a)), entries_of_.end(static_cast<std::size_t>(a)));
   sort_unique(affected);
-  std::vector<TriKey> cand;
+  // The entries that lose a witness, up to the first one with a witness
+  // outside the region (it is edited only by the block whose region holds all
+  // its witnesses): those are certified again, and the answer is no if one
+  // fails, else unknown if there was such an entry, else yes. Which fails
+  // first does not change the answer, so the entry that failed last time for
+  // a (`failed`) is tried first: it usually fails again.
+  thread_local std::vector<std::int32_t> todo;
+  todo.clear();
+  bool outside = false;
   for (auto id : affected) {
     const WitnessEntry& e = entries_[static_cast<std::size_t>(id)];
     bool hit = false, inside = true;
@@ -335,8 +344,15 @@ Tri FidelityWitnesses::image_to_mesh(const State& s, std::int32_t a, const Star&
       for (auto v : {w.a, w.b, w.c}) inside &= r.contains(s.pts[static_cast<std::size_t>(v)]);
     }
     if (!hit) continue;
-    // The entry is edited only by the block whose region holds all its witnesses.
-    if (!inside) return Tri::unknown;
+    if (!inside) {
+      outside = true;
+      break;
+    }
+    todo.push_back(id);
+  }
+  std::vector<TriKey> cand;
+  auto recertify = [&](std::int32_t id, WitnessEntry& ne) {
+    const WitnessEntry& e = entries_[static_cast<std::size_t>(id)];
     cand.clear();
     for (int k = 0; k < e.n; ++k) {
       const auto& w = e.w[static_cast<std::size_t>(k)];
@@ -346,11 +362,31 @@ Tri FidelityWitnesses::image_to_mesh(const State& s, std::int32_t a, const Star&
       if (ls[0] == e.material || ls[1] == e.material) cand.push_back(t);
     for (const auto& f : b.faces)
       if (f.l0 != f.l1 && (f.l0 == e.material || f.l1 == e.material) && f.x != a && f.y != a) cand.push_back(tri_key(b.v, f.x, f.y));
-    WitnessEntry ne = e;
-    if (!certify_entry(s, e.face, cand, ne.w, ne.n)) return Tri::no;
-    updates.emplace_back(id, ne);
+    ne = e;
+    return certify_entry(s, e.face, cand, ne.w, ne.n);
+  };
+  std::size_t first = todo.size();
+  WitnessEntry first_entry{};
+  if (failed && *failed >= 0)
+    for (std::size_t k = 0; k < todo.size(); ++k)
+      if (todo[k] == *failed) {
+        if (!recertify(todo[k], first_entry)) return Tri::no;
+        first = k;
+        break;
+      }
+  for (std::size_t k = 0; k < todo.size(); ++k) {
+    if (k == first) {
+      updates.emplace_back(todo[k], first_entry);
+      continue;
+    }
+    WitnessEntry ne;
+    if (!recertify(todo[k], ne)) {
+      if (failed) *failed = todo[k];
+      return Tri::no;
+    }
+    updates.emplace_back(todo[k], ne);
   }
-  return Tri::yes;
+  return outside ? Tri::unknown : Tri::yes;
 }
 
 void FidelityWitnesses::commit(const std::vector<std::pair<std::int32_t, WitnessEntry>>& updates, std::int32_t a) {

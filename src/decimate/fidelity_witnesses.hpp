@@ -53,8 +53,11 @@ class FidelityWitnesses {
   // their surviving witnesses, `moved`, and b's boundary triangles; written to
   // `updates`. no: some face cannot be certified; unknown: an entry or
   // witness lies outside the region (the collapse is left for a later pass).
+  // `failed` (optional, per a): the entry that failed last, tried first and
+  // updated on a failure; it changes the cost, never the answer.
   Tri image_to_mesh(const State& s, std::int32_t a, const Star& b, const std::vector<MovedTriangle>& moved,
-                    const Region& r, std::vector<std::pair<std::int32_t, WitnessEntry>>& updates) const;
+                    const Region& r, std::vector<std::pair<std::int32_t, WitnessEntry>>& updates,
+                    std::int32_t* failed = nullptr) const;
   // Applies image_to_mesh's updates for the collapse of a.
   void commit(const std::vector<std::pair<std::int32_t, WitnessEntry>>& updates, std::int32_t a);
 
