@@ -147,22 +147,37 @@ struct Decimator {
     if (boundary && !boundary_links_ok(s, w.a, w.b, sa, w.link)) return kLink;
     w.lap(4);
     if (boundary) {
-      // The single manifold rule before the fidelity ones: it is cheaper and
-      // refuses thirty times as many (aal-half: 8 K cycles per pass, 41 K
-      // refusals, against 24 K for both distances and 1.4 K refusals).
-      leaves.union_of(a, b, w.leaves);
-      if (opt.single_manifold && !single_manifold(*in.tree, *in.rooted, w.leaves, sa.mats, opt.background)) return kManifold;
-      w.lap(7);
       w.moved.clear();
       for (const auto& f : w.a.faces)
         if (f.l0 != f.l1 && f.x != b && f.y != b) w.moved.push_back({tri_key(b, f.x, f.y), {f.l0, f.l1}});
-      // h(I,M) first: on aal upsampled 2x it refuses three times as many
-      // attempts as h(M,I) (177 K against 63 K), after h(M,I) had cost 59 K
-      // cycles each. The outcome is the one of the other order: an attempt
-      // h(I,M) cannot decide here (deferred) is still refused if h(M,I) fails.
-      const Tri im = fidelity.image_to_mesh(s, a, w.b, w.moved, r, w.updates, &failed_entry[static_cast<std::size_t>(a)]);
-      if (im == Tri::no) return kImageToMesh;
-      w.lap(6);
+      // The three rules below are pure, and the attempt is refused if one
+      // refuses, deferred if h(I,M) cannot decide here (an entry reaches
+      // outside the region) and none refuses: the outcome does not depend on
+      // their order, so each attempt takes the cheaper one. The single
+      // manifold rule first: it is cheaper and refuses thirty times as many
+      // (aal-half: 8 K cycles per pass, 41 K refusals, against 24 K for both
+      // distances and 1.4 K refusals); but h(I,M) first for a vertex that
+      // failed it before (it usually fails again, at its remembered entry:
+      // on aal upsampled 2x, 192 K of 230 K refusals, after the manifold rule
+      // had cost 27 K cycles each). And h(I,M) before h(M,I): on aal
+      // upsampled 2x it refuses three times as many attempts (177 K against
+      // 63 K), after h(M,I) had cost 59 K cycles each.
+      std::int32_t& failed = failed_entry[static_cast<std::size_t>(a)];
+      const bool im_first = failed >= 0;
+      Tri im = Tri::unknown;
+      if (im_first) {
+        im = fidelity.image_to_mesh(s, a, w.b, w.moved, r, w.updates, &failed);
+        if (im == Tri::no) return kImageToMesh;
+        w.lap(6);
+      }
+      leaves.union_of(a, b, w.leaves);
+      if (opt.single_manifold && !single_manifold(*in.tree, *in.rooted, w.leaves, sa.mats, opt.background)) return kManifold;
+      w.lap(7);
+      if (!im_first) {
+        im = fidelity.image_to_mesh(s, a, w.b, w.moved, r, w.updates, &failed);
+        if (im == Tri::no) return kImageToMesh;
+        w.lap(6);
+      }
       if (!fidelity.mesh_to_image_ok(s, w.moved)) return kMeshToImage;
       w.lap(5);
       if (im == Tri::unknown) return kDeferred;
