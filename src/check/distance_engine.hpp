@@ -126,8 +126,9 @@ struct FaceTargets {
   std::size_t size() const { return axis.size(); }
   BoxFace<D> rect_of(std::size_t k) const { return rect(axis[k], pos[k], pos[k]); }
 
-  std::pair<double, std::int32_t> nearest(const P<D>& q) const {
-    return bvh.nearest(q, [&](std::int32_t i) { return geom::point_boxface_dist2<D>(q, rect_of(static_cast<std::size_t>(i))); });
+  std::pair<double, std::int32_t> nearest(const P<D>& q, std::int32_t warm = -1) const {
+    auto d2 = [&](std::int32_t i) { return geom::point_boxface_dist2<D>(q, rect_of(static_cast<std::size_t>(i))); };
+    return bvh.nearest(q, d2, warm >= 0 ? d2(warm) : std::numeric_limits<double>::infinity(), warm);
   }
   template <class Near>
   bool any_within(const P<D>& q, Near&& near) const {
@@ -317,8 +318,9 @@ struct FacetTargets {
     return s3 * s4 <= 0;
   }
 
-  std::pair<double, std::int32_t> nearest(const P<D>& q) const {
-    return bvh.nearest(q, [&](std::int32_t i) { return facet_dist2<D>(q, tri[static_cast<std::size_t>(i)]); });
+  std::pair<double, std::int32_t> nearest(const P<D>& q, std::int32_t warm = -1) const {
+    auto d2 = [&](std::int32_t i) { return facet_dist2<D>(q, tri[static_cast<std::size_t>(i)]); };
+    return bvh.nearest(q, d2, warm >= 0 ? d2(warm) : std::numeric_limits<double>::infinity(), warm);
   }
   template <class Near>
   bool any_within(const P<D>& q, Near&& near) const {
@@ -502,18 +504,23 @@ DirectedDistance directed(const std::vector<Piece>& sources, const Targets& targ
     return lo;
   };
 
-  // Phase 1: centre of every primitive.
+  // Phase 1: centre of every primitive. Sources in order are mostly
+  // neighbours: each search starts from the last one's answer, within chunks
+  // that do not depend on the scheduling (simple_partitioner), since the
+  // answer's id among equally near targets may depend on the start.
   tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 512), [&](const auto& r) {
     auto& b = best.local();
+    std::int32_t warm = -1;
     for (std::size_t i = r.begin(); i != r.end(); ++i) {
       const auto& s = sources[i];
       const P<D> m = s.centre();
-      const auto [d2, id] = targets.nearest(m);
+      const auto [d2, id] = targets.nearest(m, warm);
+      warm = id;
       const double d = std::sqrt(d2);
       b.offer(d, m);
       ub[i] = std::min(targets.upper(s.c, id), d + radius<D>(s.c, m));
     }
-  });
+  }, tbb::simple_partitioner());
   // Phase 2: corners of the unresolved ones, raising the lower bound before refining.
   const double lower1 = lower_of();
   tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 256), [&](const auto& r) {

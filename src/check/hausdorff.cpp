@@ -32,8 +32,14 @@ std::vector<MaterialFidelity> hausdorff_per_material(const HausdorffInput<D>& in
   for (std::size_t i = 0; i < facets.size(); ++i)
     if (facets[i].inside != in.background) per[facets[i].inside].second.push_back(static_cast<std::int32_t>(i));
 
-  std::vector<MaterialFidelity> out;
-  for (const auto& [label, ids] : per) {
+  // The materials in parallel (most are small: their builds alone would run
+  // on one thread), each result in its label's slot.
+  std::vector<std::pair<std::int32_t, const std::pair<std::vector<std::int32_t>, std::vector<std::int32_t>>*>> mats;
+  for (const auto& [label, ids] : per) mats.emplace_back(label, &ids);
+  std::vector<MaterialFidelity> out(mats.size());
+  tbb::parallel_for(std::size_t(0), mats.size(), [&](std::size_t k) {
+    const std::int32_t label = mats[k].first;
+    const auto& ids = *mats[k].second;
     MaterialFidelity mf;
     mf.label = label;
     FaceTargets<D> image;
@@ -42,16 +48,16 @@ std::vector<MaterialFidelity> hausdorff_per_material(const HausdorffInput<D>& in
     mesh.build(facets, ids.second, *in.points, *in.ipoints, in.pair_slack);
 
     std::vector<SimplexPiece<D>> mesh_pieces(ids.second.size());
-    for (std::size_t k = 0; k < ids.second.size(); ++k) mesh_pieces[k].c = mesh.tri[k];
+    for (std::size_t j = 0; j < ids.second.size(); ++j) mesh_pieces[j].c = mesh.tri[j];
     std::vector<BoxPiece<D>> image_pieces;
     image_pieces.reserve(ids.first.size());
-    for (std::size_t k = 0; k < ids.first.size(); ++k)
-      for_each_lattice_piece<D>(image.rect_of(k), [&](const geom::BoxFace<D>& r) { image_pieces.push_back(BoxPiece<D>::from(r)); });
+    for (std::size_t j = 0; j < ids.first.size(); ++j)
+      for_each_lattice_piece<D>(image.rect_of(j), [&](const geom::BoxFace<D>& r) { image_pieces.push_back(BoxPiece<D>::from(r)); });
 
     mf.mesh_to_image = directed<D>(mesh_pieces, image, in.tolerance);
     mf.image_to_mesh = directed<D>(image_pieces, mesh, in.tolerance);
-    out.push_back(mf);
-  }
+    out[k] = mf;
+  });
   return out;
 }
 

@@ -52,9 +52,12 @@ struct Bvh {
 
   // Calls visit(i) -> squared distance for primitives that may be nearer than
   // the current best; returns the best (squared distance, id), id -1 if empty.
+  // A start (best, best_id), e.g. a neighbouring query's answer measured
+  // from q, prunes from the first node; the distance returned is the same
+  // (the least), the id among equally near ones may differ.
   template <class F>
-  std::pair<double, std::int32_t> nearest(const P<D>& q, F&& dist2_to, double best = std::numeric_limits<double>::infinity()) const {
-    std::int32_t best_id = -1;
+  std::pair<double, std::int32_t> nearest(const P<D>& q, F&& dist2_to, double best = std::numeric_limits<double>::infinity(),
+                                          std::int32_t best_id = -1) const {
     if (nodes.empty()) return {best, best_id};
     // Each node with its box's distance, computed once, when it is pushed.
     std::pair<std::int32_t, double> stack[128];
