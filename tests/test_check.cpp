@@ -219,6 +219,36 @@ TEST(CheckKnownImageTopology, TheRefinementsInvariantsAreTheNativeImages) {
   }
 }
 
+TEST(CheckKnownReference, TheRefinementsReferenceGivesTheCheckOwnBrackets) {
+  // hord mesh's check measures fidelity against the native voxel faces its
+  // refinement built: the brackets must be those of a check building them.
+  int trial = 0;
+  for (const char* name : {"linked_tori", "cavity", "pinches"}) {
+    auto im = phantom<3>(name, 20);
+    if (trial++ % 2) im.frame.spacing = {1.0, 1.0, 1.6};
+    MeshOptions mo;
+    mo.h_im = mo.h_mi = 1.0;
+    const auto r = make_mesh(im, mo);
+    ASSERT_TRUE(r.ok()) << r.error();
+    ASSERT_TRUE(r->verification.has_value());
+    CheckOptions co;
+    co.angle = 15;
+    co.h_im = co.h_mi = 1.0;
+    const CheckReport own = check_mesh(im, r->mesh, co);
+    const auto& a = r->verification->fidelity.materials;
+    const auto& b = own.fidelity.materials;
+    ASSERT_EQ(a.size(), b.size()) << name;
+    ASSERT_FALSE(a.empty()) << name;
+    for (std::size_t k = 0; k < a.size(); ++k) {
+      EXPECT_EQ(a[k].label, b[k].label) << name;
+      EXPECT_EQ(a[k].mesh_to_image.lo, b[k].mesh_to_image.lo) << name;
+      EXPECT_EQ(a[k].mesh_to_image.hi, b[k].mesh_to_image.hi) << name;
+      EXPECT_EQ(a[k].image_to_mesh.lo, b[k].image_to_mesh.lo) << name;
+      EXPECT_EQ(a[k].image_to_mesh.hi, b[k].image_to_mesh.hi) << name;
+    }
+  }
+}
+
 TEST(CheckDefects, RemovedTetrahedronIsCaught) {
   const auto im = phantom<3>("nested", 24);
   auto mesh = test::voxel_mesh(im);

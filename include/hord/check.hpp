@@ -22,6 +22,11 @@
 
 namespace hord {
 
+namespace detail {
+template <int D>
+struct FidelityReference;
+}
+
 struct CheckOptions {
   std::optional<double> angle;          // required minimum angle, degrees
   std::optional<double> h_im, h_mi;     // required bounds on h(I,M), h(M,I)
@@ -42,6 +47,12 @@ struct CheckOptions {
   // image_topology (hord mesh's refinement does): they depend on the image
   // and the background alone. Unset: computed here.
   std::optional<TopologyInvariants> image_topology;
+  // The native voxel faces with this background, if already built
+  // (detail::fidelity_reference; hord mesh's refinement certified against
+  // them and passes them on): used for fidelity, not computed again. They
+  // must outlive the check. Null: computed here.
+  const detail::FidelityReference<2>* reference_2d = nullptr;
+  const detail::FidelityReference<3>* reference_3d = nullptr;
 };
 
 struct MaterialVolume {

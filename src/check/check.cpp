@@ -148,7 +148,13 @@ CheckReport check_mesh(const LabelImage<D>& image, const Mesh<D>& mesh, const Ch
 
   if (opt.fidelity) {
     progress("fidelity", 0.0);
-    const auto ref = detail::fidelity_reference(iso, static_cast<Label>(opt.background), native);
+    const detail::FidelityReference<D>* given = nullptr;
+    if constexpr (D == 2) given = opt.reference_2d;
+    else given = opt.reference_3d;
+    std::optional<detail::FidelityReference<D>> built;
+    if (!given || !given->native || !native)
+      built = detail::fidelity_reference(iso, static_cast<Label>(opt.background), native);
+    const detail::FidelityReference<D>& ref = built ? *built : *given;
     std::vector<char> use(mesh.cells.size(), 1);
     for (std::size_t c = 0; c < mesh.cells.size(); ++c) use[c] = mesh.labels[c] != opt.background;
     const auto facets = detail::mesh_boundary_facets(mesh, g.neighbors, use, opt.background);

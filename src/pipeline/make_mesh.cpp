@@ -161,6 +161,12 @@ Result<MeshResultOf<D>> mesh_once(const LabelImage<D>& image, const MeshOptions&
       // The refinement computed the image's invariants on its native voxels,
       // as the check would (the mesh's are computed afresh).
       co.image_topology = rf.image_topology;
+      // And the native voxel faces it certified fidelity against (the same
+      // image, background and reference the check would build).
+      if (rf.reference.native) {
+        if constexpr (D == 2) co.reference_2d = &rf.reference;
+        else co.reference_3d = &rf.reference;
+      }
       out.verification = check_mesh(image, m, co);
       stage_done(out, "verify", t);
     }
