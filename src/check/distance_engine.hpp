@@ -59,8 +59,8 @@ struct FaceTargets {
   // Face k: its normal axis and its cell (a face's rectangle is computed from
   // them, rect_of: the same doubles as a stored copy, which took four fifths
   // of a target's bytes).
-  std::vector<std::int32_t> axis;
-  std::vector<IVec<D>> pos;
+  std::vector<std::int8_t> axis;
+  std::vector<std::array<std::int32_t, D>> pos;  // cells fit in 32 bits (13 B per face instead of 28)
   std::unordered_set<std::uint64_t> members;  // without a grid: the faces, by key
   IVec<D> pdims{};
   Vec<D> scale{};
@@ -97,8 +97,8 @@ struct FaceTargets {
     std::vector<P<D>> lo(ids.size()), hi(ids.size());
     for (std::size_t k = 0; k < ids.size(); ++k) {
       const auto& f = faces[static_cast<std::size_t>(ids[k])];
-      axis[k] = f.axis;
-      pos[k] = f.p;
+      axis[k] = static_cast<std::int8_t>(f.axis);
+      for (int a = 0; a < D; ++a) pos[k][static_cast<std::size_t>(a)] = static_cast<std::int32_t>(f.p[a]);
       const BoxFace<D> r = rect_of(k);
       lo[k] = r.lo;
       hi[k] = r.hi;
@@ -124,7 +124,15 @@ struct FaceTargets {
   }
 
   std::size_t size() const { return axis.size(); }
-  BoxFace<D> rect_of(std::size_t k) const { return rect(axis[k], pos[k], pos[k]); }
+  IVec<D> cell_of(std::size_t k) const {
+    IVec<D> p{};
+    for (int a = 0; a < D; ++a) p[a] = pos[k][static_cast<std::size_t>(a)];
+    return p;
+  }
+  BoxFace<D> rect_of(std::size_t k) const {
+    const IVec<D> p = cell_of(k);
+    return rect(axis[k], p, p);
+  }
 
   std::pair<double, std::int32_t> nearest(const P<D>& q, std::int32_t warm = -1) const {
     auto d2 = [&](std::int32_t i) { return geom::point_boxface_dist2<D>(q, rect_of(static_cast<std::size_t>(i))); };
@@ -143,7 +151,7 @@ struct FaceTargets {
     // A block of faces in the same plane spanning the piece's shadow, if the
     // material's boundary contains all of them: a bigger convex candidate.
     const int a = axis[static_cast<std::size_t>(id)];
-    IVec<D> p0 = pos[static_cast<std::size_t>(id)], p1 = p0;
+    IVec<D> p0 = cell_of(static_cast<std::size_t>(id)), p1 = p0;
     std::int64_t cells = 1;
     for (int b = 0; b < D; ++b) {
       if (b == a) continue;

@@ -76,7 +76,7 @@ bool certified_by_one(const State& s, const geom::BoxFace<3>& r, const TriKey& t
 std::size_t FidelityWitnesses::bytes() const {
   std::size_t b = entries_.capacity() * sizeof(WitnessEntry) + entries_of_.bytes() + frozen_.capacity();
   for (const auto& [l, t] : image_)
-    b += t.axis.capacity() * sizeof(std::int32_t) + t.pos.capacity() * sizeof(IVec<3>) +
+    b += t.axis.capacity() * sizeof(t.axis[0]) + t.pos.capacity() * sizeof(t.pos[0]) +
          t.members.size() * 32 + t.bvh.nodes.capacity() * sizeof(t.bvh.nodes[0]) + t.bvh.order.capacity() * 4;
   return b;
 }
