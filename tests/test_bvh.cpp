@@ -115,31 +115,42 @@ TEST(Bvh, NearestAndOverlapAgreeWithBruteForce) {
   }
 }
 
+// A lattice terrain of unit squares over n x n cells, two triangles each, at
+// integer heights: the facets, their points and their lattice points.
+struct Terrain {
+  std::vector<Vec<3>> pts;
+  std::vector<std::array<std::int64_t, 3>> ipts;
+  std::vector<detail::MeshFacet<3>> facets;
+  std::vector<std::int32_t> ids;
+};
+template <class Height>
+Terrain terrain(int n, Height height) {
+  Terrain t;
+  for (int y = 0; y <= n; ++y)
+    for (int x = 0; x <= n; ++x) {
+      t.pts.push_back({double(x), double(y), double(height(x, y))});
+      t.ipts.push_back({x, y, height(x, y)});
+    }
+  auto id = [&](int x, int y) { return static_cast<std::int32_t>(x + (n + 1) * y); };
+  for (int y = 0; y < n; ++y)
+    for (int x = 0; x < n; ++x) {
+      t.facets.push_back({1, 0, {id(x, y), id(x + 1, y), id(x + 1, y + 1)}});
+      t.facets.push_back({1, 0, {id(x, y), id(x + 1, y + 1), id(x, y + 1)}});
+    }
+  for (std::size_t k = 0; k < t.facets.size(); ++k) t.ids.push_back(static_cast<std::int32_t>(k));
+  return t;
+}
+
 // A lattice terrain of unit squares, two triangles each, over n x n cells:
 // every interior diagonal and every flat interior edge has a coplanar
 // neighbour forming a convex quad (partners), except across the folds.
 TEST(FacetTargets, ParallelPartnersEqualTheOneThreadOnesAndPairCoplanarConvexNeighbours) {
   const int n = 60;
-  std::vector<Vec<3>> pts;
-  std::vector<std::array<std::int64_t, 3>> ipts;
   auto height = [](int x, int y) { return (x / 7 + y / 5) % 3; };  // flat patches with folds between
-  for (int y = 0; y <= n; ++y)
-    for (int x = 0; x <= n; ++x) {
-      pts.push_back({double(x), double(y), double(height(x, y))});
-      ipts.push_back({x, y, height(x, y)});
-    }
-  auto id = [&](int x, int y) { return static_cast<std::int32_t>(x + (n + 1) * y); };
-  std::vector<detail::MeshFacet<3>> facets;
-  std::vector<std::int32_t> ids;
-  for (int y = 0; y < n; ++y)
-    for (int x = 0; x < n; ++x) {
-      facets.push_back({1, 0, {id(x, y), id(x + 1, y), id(x + 1, y + 1)}});
-      facets.push_back({1, 0, {id(x, y), id(x + 1, y + 1), id(x, y + 1)}});
-    }
-  for (std::size_t k = 0; k < facets.size(); ++k) ids.push_back(static_cast<std::int32_t>(k));
+  const Terrain t = terrain(n, height);
   detail::engine::FacetTargets<3> one, two;
-  tbb::task_arena(1).execute([&] { one.build(facets, ids, pts, ipts, 0.0); });
-  tbb::task_arena(2).execute([&] { two.build(facets, ids, pts, ipts, 0.0); });
+  tbb::task_arena(1).execute([&] { one.build(t.facets, t.ids, t.pts, t.ipts, 0.0); });
+  tbb::task_arena(2).execute([&] { two.build(t.facets, t.ids, t.pts, t.ipts, 0.0); });
   EXPECT_EQ(one.partners, two.partners);
   // The two triangles of a flat cell are partners of each other.
   std::size_t flat = 0, paired = 0;
@@ -217,7 +228,8 @@ TEST(CertifyPiece, CoveringRadiusBoundsTheDistanceToTheNearestCorner) {
 // The engine's certify_piece skips the nearest search when some target is
 // near enough for the centre test, and reuses the nearest targets of corners
 // it probed before. Its decisions must be those of the plain procedure (the
-// nearest of every centre and corner searched afresh), written out here.
+// nearest of every centre and corner searched afresh), written out here as
+// the oracle (certify_piece before those two shortcuts).
 template <class Piece, class Targets>
 bool plain_certify(const Piece& piece, const Targets& targets, double bound, double tol) {
   using namespace detail::engine;
@@ -252,26 +264,9 @@ bool plain_certify(const Piece& piece, const Targets& targets, double bound, dou
 TEST(CertifyPiece, DecidesLikeThePlainProcedure) {
   // A wavy terrain of triangles (the targets) and random triangles and
   // rectangles above it, at bounds around their distances.
-  const int n = 40;
-  std::vector<Vec<3>> pts;
-  std::vector<std::array<std::int64_t, 3>> ipts;
-  auto height = [](int x, int y) { return ((x * 7 + y * 3) % 5) / 2; };
-  for (int y = 0; y <= n; ++y)
-    for (int x = 0; x <= n; ++x) {
-      pts.push_back({double(x), double(y), double(height(x, y))});
-      ipts.push_back({x, y, height(x, y)});
-    }
-  auto id = [&](int x, int y) { return static_cast<std::int32_t>(x + (n + 1) * y); };
-  std::vector<detail::MeshFacet<3>> facets;
-  std::vector<std::int32_t> ids;
-  for (int y = 0; y < n; ++y)
-    for (int x = 0; x < n; ++x) {
-      facets.push_back({1, 0, {id(x, y), id(x + 1, y), id(x + 1, y + 1)}});
-      facets.push_back({1, 0, {id(x, y), id(x + 1, y + 1), id(x, y + 1)}});
-    }
-  for (std::size_t k = 0; k < facets.size(); ++k) ids.push_back(static_cast<std::int32_t>(k));
+  const Terrain ground = terrain(40, [](int x, int y) { return ((x * 7 + y * 3) % 5) / 2; });
   detail::engine::FacetTargets<3> targets;
-  targets.build(facets, ids, pts, ipts, 0.0);
+  targets.build(ground.facets, ground.ids, ground.pts, ground.ipts, 0.0);
   std::mt19937 rng(5);
   std::uniform_real_distribution<double> xy(2, 38), z(0, 4), side(0.5, 6), bound(0.6, 2.5);
   int yes = 0, no = 0;

@@ -194,9 +194,9 @@ TEST(CheckKnownImageTopology, UsedForItsBackgroundOnly) {
 }
 
 TEST(CheckKnownImageTopology, TheRefinementsInvariantsAreTheNativeImages) {
-  // What hord mesh's refinement computed and passed on to its check equals
-  // what the check computes itself from the native voxels, for isotropic and
-  // anisotropic images.
+  // What hord mesh's refinement computed and passed on to its check (the
+  // image's invariants, its voxel faces) equals what the check computes
+  // itself from the native voxels, for isotropic and anisotropic images.
   int trial = 0;
   for (const char* name : {"linked_tori", "cavity", "pinches", "voronoi"}) {
     auto im = phantom<3>(name, 20);
@@ -216,23 +216,9 @@ TEST(CheckKnownImageTopology, TheRefinementsInvariantsAreTheNativeImages) {
     ASSERT_EQ(r->verification->image_topology.interfaces.size(), native.interfaces.size()) << name;
     for (std::size_t k = 0; k < native.interfaces.size(); ++k)
       EXPECT_EQ(r->verification->image_topology.interfaces[k].complex, native.interfaces[k].complex) << name;
-  }
-}
-
-TEST(CheckKnownReference, TheRefinementsReferenceGivesTheCheckOwnBrackets) {
-  // hord mesh's check measures fidelity against the native voxel faces its
-  // refinement built: the brackets must be those of a check building them.
-  int trial = 0;
-  for (const char* name : {"linked_tori", "cavity", "pinches"}) {
-    auto im = phantom<3>(name, 20);
-    if (trial++ % 2) im.frame.spacing = {1.0, 1.0, 1.6};
-    MeshOptions mo;
-    mo.h_im = mo.h_mi = 1.0;
-    const auto r = make_mesh(im, mo);
-    ASSERT_TRUE(r.ok()) << r.error();
-    ASSERT_TRUE(r->verification.has_value());
+    // Fidelity was measured against the native voxel faces the refinement
+    // built: the brackets must be those of a check building them.
     CheckOptions co;
-    co.angle = 15;
     co.h_im = co.h_mi = 1.0;
     const CheckReport own = check_mesh(im, r->mesh, co);
     const auto& a = r->verification->fidelity.materials;

@@ -10,6 +10,7 @@
 
 #include "hord/mesher.hpp"
 #include "hord/phantom.hpp"
+#include "support/random_images.hpp"
 
 using namespace hord;
 
@@ -38,23 +39,6 @@ void expect_same_mesh(const Result& a, const Result& b, const std::string& what)
   EXPECT_EQ(a.filled_cells, b.filled_cells) << what;
 }
 
-Image3 random_image(unsigned trial) {
-  const int n = 12 + static_cast<int>(trial % 5);
-  Image3 im;
-  im.dims = {n, n, n};
-  im.labels.resize(static_cast<std::size_t>(n * n * n));
-  std::mt19937 rng(trial);
-  std::uniform_int_distribution<int> pick(0, 2 + static_cast<int>(trial % 3));
-  const int cs = 1 + static_cast<int>(trial % 3);
-  for (int z = 0; z < n; ++z)
-    for (int y = 0; y < n; ++y)
-      for (int x = 0; x < n; ++x) {
-        std::mt19937 cell(trial * 131u + static_cast<unsigned>((x / cs) * 97 + (y / cs) * 13 + (z / cs)));
-        im.labels[static_cast<std::size_t>(x + n * (y + n * z))] = static_cast<Label>(pick(cell));
-      }
-  return im;
-}
-
 using TV = MeshOptions::TopologyVerification;
 
 TEST(TopologyVerification, DeferredGivesTheMeshOfRefinementVerificationOnPhantoms) {
@@ -73,7 +57,8 @@ TEST(TopologyVerification, DeferredGivesTheMeshOfRefinementVerificationOnPhantom
 
 TEST(TopologyVerification, DeferredGivesTheMeshOfRefinementVerificationOnRandomImages) {
   for (unsigned trial = 0; trial < 10; ++trial) {
-    const Image3 im = random_image(trial);
+    std::mt19937 rng(trial);
+    const Image3 im = test::random_balls(rng, 14 + static_cast<int>(trial % 4), 2 + static_cast<int>(trial % 3));
     expect_same_mesh(mesh(im, TV::deferred), mesh(im, TV::refinement), "random trial " + std::to_string(trial));
   }
 }
