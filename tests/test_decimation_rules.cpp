@@ -7,6 +7,7 @@
 // precondition of the argument is not obvious by construction (a distance, a
 // stratum), the test computes it independently and asserts it first.
 #include <gtest/gtest.h>
+#include <tbb/parallel_for.h>
 
 #include <algorithm>
 #include <climits>
@@ -359,6 +360,54 @@ TEST(VertexLists, ExactSizesHoldTheirEntriesAndGrowWhenFull) {
   L.init(2);
   EXPECT_EQ(L.size(0), 0u);
   EXPECT_EQ(L.size(1), 0u);
+}
+
+TEST(VertexLists, GivenUpSlotsServeOtherListsAndContentsStayThoseOfPlainVectors) {
+  // Random edits of many lists from two threads, each on its own keys (the
+  // parallel decimation edits only its region's), in rounds where a list
+  // grows, is cleared, and another grows (as a collapse clears a and grows
+  // b): every list must hold what a plain vector holds under the same edits,
+  // and the slots given up by cleared and grown lists must be handed out
+  // again, so the pool stays near what the lists hold.
+  constexpr std::size_t n = 4000;
+  std::vector<std::int32_t> sizes(n);
+  for (std::size_t v = 0; v < n; ++v) sizes[v] = static_cast<std::int32_t>(v % 7);
+  VertexLists L;
+  L.init(sizes);
+  std::vector<std::vector<std::int32_t>> want(n);
+  const std::size_t start = L.bytes();
+  tbb::parallel_for(0, 2, [&](int half) {
+    std::mt19937 rng(static_cast<unsigned>(half) + 1);
+    std::uniform_int_distribution<std::size_t> key(0, n / 2 - 1);
+    for (int step = 0; step < 1000000; ++step) {
+      const std::size_t v = 2 * key(rng) + static_cast<std::size_t>(half);
+      auto& w = want[v];
+      const auto o = rng() % 40;
+      if (o < 36 || w.empty()) {
+        const auto x = static_cast<std::int32_t>(rng() % 1000);
+        L.add(v, x);
+        w.push_back(x);
+      } else if (o < 39) {
+        // remove: the last entry takes the removed one's place
+        const std::int32_t x = w[static_cast<std::size_t>(rng() % w.size())];
+        L.remove(v, x);
+        const auto it = std::find(w.begin(), w.end(), x);
+        *it = w.back();
+        w.pop_back();
+      } else {
+        L.clear(v);
+        w.clear();
+      }
+    }
+  });
+  std::size_t largest = 0;
+  for (std::size_t v = 0; v < n; ++v) {
+    ASSERT_EQ(std::vector<std::int32_t>(L.begin(v), L.end(v)), want[v]) << v;
+    largest = std::max(largest, want[v].size());
+  }
+  EXPECT_GT(largest, 16u);  // lists grew through several slot sizes
+  // Measured: 8 MB with reuse (one 4 MB chunk per thread), 24 MB without.
+  EXPECT_LT(L.bytes() - start, std::size_t(16) << 20);
 }
 
 TEST(QualityRule, RegularTetrahedronPassesBelowItsAngleAndFailsAbove) {

@@ -2,13 +2,16 @@
 // octree leaves) in chunked pools: no allocation per list, and storage never
 // moves, so lists of disjoint key sets may be edited from different threads at
 // once (the parallel decimation edits only keys inside its block's region). A
-// list that outgrows its slot moves to a fresh slot of twice the capacity in
-// the editing thread's current chunk; its contents and their order depend only
-// on the sequence of edits of that list, never on which thread made them.
+// list that outgrows its slot moves to a slot of the next power of two, from
+// the editing thread's free slots of that size or its current chunk; its
+// contents and their order depend only on the sequence of edits of that list,
+// never on which thread made them.
 #pragma once
 #include <tbb/enumerable_thread_specific.h>
 
 #include <algorithm>
+#include <array>
+#include <bit>
 #include <cstdint>
 #include <memory>
 #include <mutex>
@@ -51,9 +54,12 @@ class VertexLists {
   void add(std::size_t v, std::int32_t x) {
     auto& s = slot_[v];
     if (s.size == s.cap) {
-      const std::int32_t cap = std::max(4, 2 * s.cap);
+      // The next power of two (twice the capacity once it is one): slots of
+      // one class are interchangeable, so given-up slots serve other lists.
+      const std::int32_t cap = std::max(4, static_cast<std::int32_t>(std::bit_ceil(static_cast<std::uint32_t>(s.cap) + 1)));
       std::int32_t* fresh = allocate(cap);
       std::copy(s.data, s.data + s.size, fresh);
+      release(s.data, s.cap);
       s.data = fresh;
       s.cap = cap;
     }
@@ -75,7 +81,13 @@ class VertexLists {
     s.size -= n;
     std::copy(s.data + s.size, s.data + s.size + n, s.data + at);
   }
-  void clear(std::size_t v) { slot_[v].size = 0; }
+  // Empties v's list and gives its slot up (a collapsed vertex's lists are
+  // not used again; a list refilled gets a slot of the size it needs).
+  void clear(std::size_t v) {
+    auto& s = slot_[v];
+    release(s.data, s.cap);
+    s = Slot{nullptr, 0, 0};
+  }
   // Bytes held by the pool (for the cost model).
   std::size_t bytes() const {
     std::lock_guard<std::mutex> lock(mutex_);
@@ -88,12 +100,29 @@ class VertexLists {
     std::int32_t* data;
     std::int32_t size, cap;
   };
+  // Slots given up by lists that grew, per thread and power-of-two class: a
+  // slot of capacity >= 2^k serves a request of 2^k (requests are powers of
+  // two, from 4). Only the thread that edited the list held it, and nothing
+  // points into it any more, so that thread may hand it out again.
+  static constexpr int kClasses = 31;
   struct Cursor {
     std::int32_t* next = nullptr;
     std::size_t left = 0;
+    std::array<std::vector<std::int32_t*>, kClasses> free;
   };
+  static int class_of(std::int32_t cap) { return static_cast<int>(std::bit_width(static_cast<std::uint32_t>(cap) | 1u)) - 1; }  // floor(log2), 0 for 0
+  void release(std::int32_t* p, std::int32_t cap) {
+    if (!p || cap < 4) return;
+    cursor_.local().free[static_cast<std::size_t>(class_of(cap))].push_back(p);
+  }
   std::int32_t* allocate(std::int32_t n) {
     Cursor& c = cursor_.local();
+    auto& reuse = c.free[static_cast<std::size_t>(class_of(n))];
+    if (!reuse.empty()) {
+      std::int32_t* p = reuse.back();
+      reuse.pop_back();
+      return p;
+    }
     if (c.left < static_cast<std::size_t>(n)) {
       const std::size_t len = std::max(kChunk, static_cast<std::size_t>(n));
       auto chunk = std::make_unique<std::int32_t[]>(len);
