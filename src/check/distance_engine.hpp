@@ -134,13 +134,16 @@ struct FaceTargets {
     return rect(axis[k], p, p);
   }
 
+  auto dist2_from(const P<D>& q) const {
+    return [this, &q](std::int32_t i) { return geom::point_boxface_dist2<D>(q, rect_of(static_cast<std::size_t>(i))); };
+  }
   std::pair<double, std::int32_t> nearest(const P<D>& q, std::int32_t warm = -1) const {
-    auto d2 = [&](std::int32_t i) { return geom::point_boxface_dist2<D>(q, rect_of(static_cast<std::size_t>(i))); };
+    const auto d2 = dist2_from(q);
     return bvh.nearest(q, d2, warm >= 0 ? d2(warm) : std::numeric_limits<double>::infinity(), warm);
   }
   template <class Near>
   bool any_within(const P<D>& q, Near&& near) const {
-    return bvh.any_within(q, [&](std::int32_t i) { return geom::point_boxface_dist2<D>(q, rect_of(static_cast<std::size_t>(i))); }, near);
+    return bvh.any_within(q, dist2_from(q), near);
   }
 
   template <std::size_t N>
@@ -326,13 +329,16 @@ struct FacetTargets {
     return s3 * s4 <= 0;
   }
 
+  auto dist2_from(const P<D>& q) const {
+    return [this, &q](std::int32_t i) { return facet_dist2<D>(q, tri[static_cast<std::size_t>(i)]); };
+  }
   std::pair<double, std::int32_t> nearest(const P<D>& q, std::int32_t warm = -1) const {
-    auto d2 = [&](std::int32_t i) { return facet_dist2<D>(q, tri[static_cast<std::size_t>(i)]); };
+    const auto d2 = dist2_from(q);
     return bvh.nearest(q, d2, warm >= 0 ? d2(warm) : std::numeric_limits<double>::infinity(), warm);
   }
   template <class Near>
   bool any_within(const P<D>& q, Near&& near) const {
-    return bvh.any_within(q, [&](std::int32_t i) { return facet_dist2<D>(q, tri[static_cast<std::size_t>(i)]); }, near);
+    return bvh.any_within(q, dist2_from(q), near);
   }
 
   template <std::size_t N>

@@ -165,19 +165,17 @@ struct Decimator {
       std::int32_t& failed = failed_entry[static_cast<std::size_t>(a)];
       const bool im_first = failed >= 0;
       Tri im = Tri::unknown;
-      if (im_first) {
+      auto image_to_mesh_refuses = [&] {
         im = fidelity.image_to_mesh(s, a, w.b, w.moved, r, w.updates, &failed);
-        if (im == Tri::no) return kImageToMesh;
-        w.lap(6);
-      }
+        if (im == Tri::no) return true;
+        w.lap(6);  // only attempts that pass count as having reached it
+        return false;
+      };
+      if (im_first && image_to_mesh_refuses()) return kImageToMesh;
       leaves.union_of(a, b, w.leaves);
       if (opt.single_manifold && !single_manifold(*in.tree, *in.rooted, w.leaves, sa.mats, opt.background)) return kManifold;
       w.lap(7);
-      if (!im_first) {
-        im = fidelity.image_to_mesh(s, a, w.b, w.moved, r, w.updates, &failed);
-        if (im == Tri::no) return kImageToMesh;
-        w.lap(6);
-      }
+      if (!im_first && image_to_mesh_refuses()) return kImageToMesh;
       if (!fidelity.mesh_to_image_ok(s, w.moved)) return kMeshToImage;
       w.lap(5);
       if (im == Tri::unknown) return kDeferred;

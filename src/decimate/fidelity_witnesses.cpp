@@ -365,27 +365,20 @@ Tri FidelityWitnesses::image_to_mesh(const State& s, std::int32_t a, const Star&
     ne = e;
     return certify_entry(s, e.face, cand, ne.w, ne.n);
   };
-  std::size_t first = todo.size();
-  WitnessEntry first_entry{};
-  if (failed && *failed >= 0)
-    for (std::size_t k = 0; k < todo.size(); ++k)
-      if (todo[k] == *failed) {
-        if (!recertify(todo[k], first_entry)) return Tri::no;
-        first = k;
-        break;
-      }
-  for (std::size_t k = 0; k < todo.size(); ++k) {
-    if (k == first) {
-      updates.emplace_back(todo[k], first_entry);
-      continue;
-    }
+  std::size_t first = 0;  // where the remembered entry was: it is certified first
+  if (failed && *failed >= 0) {
+    const auto it = std::find(todo.begin(), todo.end(), *failed);
+    if (it != todo.end()) first = static_cast<std::size_t>(it - todo.begin()), std::rotate(todo.begin(), it, it + 1);
+  }
+  for (auto id : todo) {
     WitnessEntry ne;
-    if (!recertify(todo[k], ne)) {
-      if (failed) *failed = todo[k];
+    if (!recertify(id, ne)) {
+      if (failed) *failed = id;
       return Tri::no;
     }
-    updates.emplace_back(todo[k], ne);
+    updates.emplace_back(id, ne);
   }
+  if (first > 0) std::rotate(updates.begin(), updates.begin() + 1, updates.begin() + static_cast<std::ptrdiff_t>(first) + 1);  // entry order
   return outside ? Tri::unknown : Tri::yes;
 }
 
