@@ -1,9 +1,10 @@
 #include "complex_invariants.hpp"
 
 #include <tbb/parallel_for.h>
-#include <tbb/parallel_sort.h>
 
 #include <algorithm>
+#include <limits>
+#include <stdexcept>
 
 namespace hord {
 
@@ -16,74 +17,115 @@ std::int64_t ComplexInvariants::total_euler() const {
 namespace detail {
 
 namespace {
+// Corners joined to corner k of a cell by one of its edges: quads in cyclic
+// order (the previous and the next corner), triangles (the other two), a
+// segment (the other end).
 template <int K>
-constexpr int kEdges = K == 2 ? 1 : K;  // a segment is itself one edge
+constexpr int kNeighbours = K == 4 ? 2 : K - 1;
+template <int K>
+constexpr int neighbour(int k, int j) {
+  if constexpr (K == 4) return j == 0 ? (k + 1) % 4 : (k + 3) % 4;
+  return (k + 1 + j) % K;
+}
 
+// The invariants of one group's cells, counted vertex by vertex: the cells'
+// corners sorted by vertex give each vertex its run of incident cells. The
+// cells of a run are connected (they share the vertex); a run adds one
+// vertex, half its distinct edges (each edge is seen from both ends; a loop
+// (v, v) twice from v) and the distinct cells whose least vertex it is.
 template <int K, class Id>
-std::array<Id, 2> edge(const std::array<Id, K>& v, int e) {
-  Id a, b;
-  if constexpr (K == 2) {
-    a = v[0], b = v[1];
-  } else {
-    a = v[e], b = v[(e + 1) % K];  // quads in cyclic order; triangles: all pairs
+std::vector<std::int64_t> group_euler(const std::vector<GroupedCell<K, Id>>& all, const std::size_t* order, std::size_t n) {
+  auto cell_vertices = [&](std::size_t i) -> const std::array<Id, K>& { return all[order[i]].v; };
+  struct Corner {
+    Id v;
+    std::uint32_t slot;  // cell * K + corner
+    bool operator<(const Corner& o) const { return v < o.v || (v == o.v && slot < o.slot); }
+  };
+  if (n * K > std::numeric_limits<std::uint32_t>::max()) throw std::length_error("complex_invariants: too many cells in one group");
+  std::vector<Corner> corners(n * K);
+  for (std::size_t i = 0; i < n; ++i)
+    for (int k = 0; k < K; ++k) {
+      const std::size_t slot = i * K + static_cast<std::size_t>(k);
+      corners[slot] = {cell_vertices(i)[static_cast<std::size_t>(k)], static_cast<std::uint32_t>(slot)};
+    }
+  std::sort(corners.begin(), corners.end());
+  UnionFind uf(n);
+  for (std::size_t i = 0; i < corners.size();) {
+    std::size_t j = i + 1;
+    for (; j < corners.size() && corners[j].v == corners[i].v; ++j)
+      uf.unite(static_cast<std::int32_t>(corners[i].slot / K), static_cast<std::int32_t>(corners[j].slot / K));
+    i = j;
   }
-  return {std::min(a, b), std::max(a, b)};
+  // Compact component ids in cell order.
+  std::vector<std::int32_t> comp(n, -1);
+  std::int32_t ncomp = 0;
+  for (std::size_t c = 0; c < n; ++c) {
+    const auto r = static_cast<std::size_t>(uf.find(static_cast<std::int32_t>(c)));
+    if (comp[r] < 0) comp[r] = ncomp++;
+    comp[c] = comp[r];
+  }
+  std::vector<std::int64_t> chi(static_cast<std::size_t>(ncomp), 0), two_edges(static_cast<std::size_t>(ncomp), 0);
+  std::vector<Id> nb;
+  std::vector<std::array<Id, K>> least;  // cells whose least vertex is this one, vertices sorted
+  for (std::size_t i = 0; i < corners.size();) {
+    const Id v = corners[i].v;
+    const auto c = static_cast<std::size_t>(comp[corners[i].slot / K]);
+    nb.clear(), least.clear();
+    bool loop = false;
+    std::size_t j = i;
+    for (; j < corners.size() && corners[j].v == v; ++j) {
+      const std::size_t cell = corners[j].slot / K;
+      const int k = static_cast<int>(corners[j].slot % K);
+      const auto& cv = cell_vertices(cell);
+      for (int q = 0; q < kNeighbours<K>; ++q) {
+        const Id u = cv[static_cast<std::size_t>(neighbour<K>(k, q))];
+        if (u == v)
+          loop = true;
+        else
+          nb.push_back(u);
+      }
+      if constexpr (K > 2) {
+        // A cell is counted at its least vertex (a repeated cell, or a
+        // repeated least vertex, once: the list is made unique).
+        if (*std::min_element(cv.begin(), cv.end()) == v) {
+          auto sorted = cv;
+          std::sort(sorted.begin(), sorted.end());
+          least.push_back(sorted);
+        }
+      }
+    }
+    i = j;
+    std::sort(nb.begin(), nb.end());
+    const auto distinct = static_cast<std::int64_t>(std::unique(nb.begin(), nb.end()) - nb.begin());
+    chi[c] += 1;
+    two_edges[c] += distinct + (loop ? 2 : 0);
+    if constexpr (K > 2) {
+      std::sort(least.begin(), least.end());
+      chi[c] += static_cast<std::int64_t>(std::unique(least.begin(), least.end()) - least.begin());
+    }
+  }
+  for (std::size_t c = 0; c < chi.size(); ++c) chi[c] -= two_edges[c] / 2;
+  std::sort(chi.begin(), chi.end());
+  return chi;
 }
 }  // namespace
 
 template <int K, class Id>
 std::vector<ComplexInvariants> complex_invariants(std::vector<GroupedCell<K, Id>> cells, std::int32_t num_groups) {
   std::vector<ComplexInvariants> out(static_cast<std::size_t>(num_groups));
-  tbb::parallel_sort(cells.begin(), cells.end(), [](const auto& x, const auto& y) { return x.group < y.group; });
+  // Cells grouped by a counting sort of their indices (linear; the cells stay).
   std::vector<std::size_t> start(static_cast<std::size_t>(num_groups) + 1, 0);
   for (const auto& c : cells) ++start[static_cast<std::size_t>(c.group) + 1];
   for (std::size_t g = 0; g < static_cast<std::size_t>(num_groups); ++g) start[g + 1] += start[g];
-
+  std::vector<std::size_t> order(cells.size());
+  {
+    std::vector<std::size_t> at(start.begin(), start.end() - 1);
+    for (std::size_t i = 0; i < cells.size(); ++i) order[at[static_cast<std::size_t>(cells[i].group)]++] = i;
+  }
   tbb::parallel_for(std::int32_t(0), num_groups, [&](std::int32_t g) {
     const std::size_t b = start[static_cast<std::size_t>(g)], e = start[static_cast<std::size_t>(g) + 1];
     if (b == e) return;
-    std::vector<Id> verts;
-    verts.reserve((e - b) * K);
-    for (std::size_t i = b; i < e; ++i)
-      for (auto v : cells[i].v) verts.push_back(v);
-    std::sort(verts.begin(), verts.end());
-    verts.erase(std::unique(verts.begin(), verts.end()), verts.end());
-    auto id = [&](Id v) {
-      return static_cast<std::int32_t>(std::lower_bound(verts.begin(), verts.end(), v) - verts.begin());
-    };
-    UnionFind uf(verts.size());
-    std::vector<std::array<std::int32_t, K>> local(e - b);
-    for (std::size_t i = b; i < e; ++i) {
-      for (int k = 0; k < K; ++k) local[i - b][k] = id(cells[i].v[k]);
-      for (int k = 1; k < K; ++k) uf.unite(local[i - b][0], local[i - b][k]);
-    }
-    // Compact component ids in order of first vertex: deterministic.
-    std::vector<std::int32_t> comp(verts.size(), -1);
-    std::int32_t ncomp = 0;
-    for (std::size_t v = 0; v < verts.size(); ++v) {
-      const auto r = static_cast<std::size_t>(uf.find(static_cast<std::int32_t>(v)));
-      if (comp[r] < 0) comp[r] = ncomp++;
-      comp[v] = comp[r];
-    }
-    std::vector<std::int64_t> chi(static_cast<std::size_t>(ncomp), 0);
-    for (std::size_t v = 0; v < verts.size(); ++v) ++chi[static_cast<std::size_t>(comp[v])];
-    std::vector<std::array<std::int32_t, 2>> edges;  // local vertex ids
-    edges.reserve(local.size() * kEdges<K>);
-    for (const auto& c : local)
-      for (int k = 0; k < kEdges<K>; ++k) edges.push_back(edge<K, std::int32_t>(c, k));
-    std::sort(edges.begin(), edges.end());
-    edges.erase(std::unique(edges.begin(), edges.end()), edges.end());
-    for (const auto& ed : edges) --chi[static_cast<std::size_t>(comp[static_cast<std::size_t>(ed[0])])];
-    if constexpr (K > 2) {
-      // Faces: count distinct ones (a repeated face is one cell of the complex).
-      std::vector<std::array<std::int32_t, K>> faces = local;
-      for (auto& f : faces) std::sort(f.begin(), f.end());
-      std::sort(faces.begin(), faces.end());
-      faces.erase(std::unique(faces.begin(), faces.end()), faces.end());
-      for (const auto& f : faces) ++chi[static_cast<std::size_t>(comp[static_cast<std::size_t>(f[0])])];
-    }
-    std::sort(chi.begin(), chi.end());
-    out[static_cast<std::size_t>(g)].euler = std::move(chi);
+    out[static_cast<std::size_t>(g)].euler = group_euler<K, Id>(cells, order.data() + b, e - b);
   });
   return out;
 }
