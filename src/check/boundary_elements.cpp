@@ -31,37 +31,73 @@ std::vector<Label> grid_labels(const IsoGrid<D>& g) {
 template <int D>
 std::vector<ImageFace<D>> image_faces(const IsoGrid<D>& g, const std::vector<Label>& lab, Label background) {
   const IVec<D> dims = g.dims;
-  auto idx = [&](const IVec<D>& i) {
-    std::int64_t k = i[D - 1];
-    for (int a = D - 2; a >= 0; --a) k = k * dims[a] + i[a];
-    return static_cast<std::size_t>(k);
-  };
+  // Voxel rows along axis 0 that hold a label other than the background: a
+  // lattice row whose voxel rows are all background has no face (most of a
+  // segmentation's box).
+  const std::int64_t voxel_rows = g.size() / dims[0];
+  std::vector<char> labelled(static_cast<std::size_t>(voxel_rows), 0);
+  tbb::parallel_for(tbb::blocked_range<std::int64_t>(0, voxel_rows, 256), [&](const auto& r) {
+    for (std::int64_t row = r.begin(); row != r.end(); ++row) {
+      const Label* l = lab.data() + row * dims[0];
+      labelled[static_cast<std::size_t>(row)] = std::any_of(l, l + dims[0], [&](Label x) { return x != background; });
+    }
+  });
   tbb::combinable<std::vector<ImageFace<D>>> local;
   // Parallel over the slowest axis; every face lies at some p with
   // p[a] in [0, dims[a]] along its normal axis and p[b] < dims[b] otherwise.
+  // A lattice row (p[1..D-1] fixed) compares, for axis 0, the voxels along its
+  // own voxel row and, for axis a > 0, that row with the one below along a.
   const std::int64_t top = dims[D - 1] + 1;
   tbb::parallel_for(std::int64_t(0), top, [&](std::int64_t last) {
     auto& out = local.local();
     IVec<D> p{};
     p[D - 1] = last;
     std::int64_t rest = 1;
-    for (int a = 0; a < D - 1; ++a) rest *= dims[a] + 1;
+    for (int a = 1; a < D - 1; ++a) rest *= dims[a] + 1;
+    // The voxel row of q (q[1..D-1]; q[0] ignored), or -1 outside the grid.
+    auto row_of = [&](const IVec<D>& q) -> std::int64_t {
+      std::int64_t row = 0;
+      for (int a = D - 1; a >= 1; --a) {
+        if (q[a] < 0 || q[a] >= dims[a]) return -1;
+        row = row * dims[a] + q[a];
+      }
+      return row;
+    };
+    auto at = [&](std::int64_t row, std::int64_t x) {
+      return row >= 0 && x >= 0 && x < dims[0] ? lab[static_cast<std::size_t>(row * dims[0] + x)] : background;
+    };
     for (std::int64_t r = 0; r < rest; ++r) {
-      if (r > 0)  // the next point of the layer: coordinates carried, no division
-        for (int a = 0; a < D - 1; ++a) {
+      if (r > 0)  // the next row of the layer: coordinates carried, no division
+        for (int a = 1; a < D - 1; ++a) {
           if (++p[a] <= dims[a]) break;
           p[a] = 0;
         }
-      for (int a = 0; a < D; ++a) {
+      const std::int64_t own = row_of(p);
+      const bool own_labelled = own >= 0 && labelled[static_cast<std::size_t>(own)];
+      if (own_labelled)
+        for (std::int64_t x = 0; x <= dims[0]; ++x) {
+          const Label below = at(own, x - 1), above = at(own, x);
+          if (below != above) {
+            p[0] = x;
+            out.push_back({below, above, 0, p});
+          }
+        }
+      for (int a = 1; a < D; ++a) {
         bool ok = true;
-        for (int b = 0; b < D; ++b)
+        for (int b = 1; b < D; ++b)
           if (b != a && p[b] >= dims[b]) ok = false;
         if (!ok) continue;
         IVec<D> q = p;
         q[a] -= 1;
-        const Label below = q[a] >= 0 ? lab[idx(q)] : background;
-        const Label above = p[a] < dims[a] ? lab[idx(p)] : background;
-        if (below != above) out.push_back({below, above, a, p});
+        const std::int64_t under = row_of(q), over = p[a] < dims[a] ? own : -1;
+        if (!(own_labelled && over >= 0) && !(under >= 0 && labelled[static_cast<std::size_t>(under)])) continue;
+        for (std::int64_t x = 0; x < dims[0]; ++x) {
+          const Label below = at(under, x), above = at(over, x);
+          if (below != above) {
+            p[0] = x;
+            out.push_back({below, above, a, p});
+          }
+        }
       }
     }
   });

@@ -10,6 +10,7 @@
 
 #include "hord/iso_grid.hpp"
 #include "hord/mesh.hpp"
+#include "hord/topology.hpp"
 
 namespace hord::detail {
 
@@ -24,6 +25,12 @@ struct ImageFace {
 
 template <int D>
 std::vector<ImageFace<D>> image_faces(const IsoGrid<D>& grid, const std::vector<Label>& labels, Label background);
+
+// image_topology (hord/topology.hpp) given the grid's image faces, as
+// image_faces makes them (e.g. a fidelity reference's on the same grid), or
+// null to make them.
+template <int D>
+TopologyInvariants image_topology(const IsoGrid<D>& grid, Label background, const std::vector<ImageFace<D>>* faces);
 
 // Facet of a cell labelled `inside` whose other side is `outside`; vertices in
 // the cell's outward order.
@@ -42,5 +49,14 @@ std::vector<MeshFacet<D>> mesh_boundary_facets(const Mesh<D>& mesh, const std::v
 // Labels of every grid cell, materialised (the grid may be a resampling map).
 template <int D>
 std::vector<Label> grid_labels(const IsoGrid<D>& grid);
+
+// The same, without a copy when the grid is its image's own: the image's
+// labels, else grid_labels(grid) kept in `storage`.
+template <int D>
+const std::vector<Label>& grid_labels(const IsoGrid<D>& grid, std::vector<Label>& storage) {
+  if (grid.identity) return grid.image->labels;
+  storage = grid_labels(grid);
+  return storage;
+}
 
 }  // namespace hord::detail

@@ -111,19 +111,15 @@ CheckReport check_mesh(const LabelImage<D>& image, const Mesh<D>& mesh, const Ch
   {
     double voxel_volume = 1;
     for (int a = 0; a < D; ++a) voxel_volume *= native ? image.frame.spacing[a] : iso.cell;
-    std::map<std::int32_t, std::int64_t> counts;
-    if (native) {
-      for (Label l : image.labels)
-        if (l != opt.background) ++counts[l];
-    } else {
-      for (Label l : detail::grid_labels(iso))
-        if (l != opt.background) ++counts[l];
-    }
+    std::vector<std::int64_t> counts(kMaxLabel + 1, 0);  // flat: one pass over up to 10^8 voxels
+    std::vector<Label> storage;
+    for (Label l : native ? image.labels : detail::grid_labels(iso, storage)) ++counts[l];
     std::map<std::int32_t, MaterialVolume> vols;
     for (const auto& v : rep.validity.volumes) vols[v.label] = v;
-    for (const auto& [l, c] : counts) {
+    for (int l = 0; l <= kMaxLabel; ++l) {
+      if (l == opt.background || counts[static_cast<std::size_t>(l)] == 0) continue;
       vols[l].label = l;
-      vols[l].image = static_cast<double>(c) * voxel_volume;
+      vols[l].image = static_cast<double>(counts[static_cast<std::size_t>(l)]) * voxel_volume;
     }
     rep.validity.volumes.clear();
     for (const auto& [l, v] : vols) rep.validity.volumes.push_back(v);
@@ -135,11 +131,24 @@ CheckReport check_mesh(const LabelImage<D>& image, const Mesh<D>& mesh, const Ch
   rep.edges = detail::edge_lengths<D>(g.u, mesh.points, mesh.cells, iso.cell);
   rep.seconds.emplace_back("quality", sw.lap());
 
+  // The fidelity reference: hord mesh's refinement's when it has one on the
+  // native voxels, else made here once, for the topology's image faces too.
+  const detail::FidelityReference<D>* given = nullptr;
+  if constexpr (D == 2) given = opt.reference_2d;
+  else given = opt.reference_3d;
+  std::optional<detail::FidelityReference<D>> built;
+  auto reference = [&]() -> const detail::FidelityReference<D>& {
+    if (given && given->native && native) return *given;
+    if (!built) built = detail::fidelity_reference(iso, static_cast<Label>(opt.background), native);
+    return *built;
+  };
+
   if (opt.topology) {
     progress("topology", 0.0);
-    rep.image_topology = opt.image_topology && opt.image_topology->background == opt.background
-                             ? *opt.image_topology
-                             : image_topology(voxels, static_cast<Label>(opt.background));
+    const bool known = opt.image_topology && opt.image_topology->background == opt.background;
+    // On the native voxels the reference's faces are those of `voxels`.
+    const auto* faces = !known && opt.fidelity && native ? &reference().faces : nullptr;
+    rep.image_topology = known ? *opt.image_topology : detail::image_topology(voxels, static_cast<Label>(opt.background), faces);
     rep.mesh_topology = mesh_topology(mesh, opt.background, &g.incidence, &g.neighbors);
     rep.topology_mismatches = compare_topology(rep.image_topology, rep.mesh_topology);
     rep.topology_measured = true;
@@ -148,13 +157,7 @@ CheckReport check_mesh(const LabelImage<D>& image, const Mesh<D>& mesh, const Ch
 
   if (opt.fidelity) {
     progress("fidelity", 0.0);
-    const detail::FidelityReference<D>* given = nullptr;
-    if constexpr (D == 2) given = opt.reference_2d;
-    else given = opt.reference_3d;
-    std::optional<detail::FidelityReference<D>> built;
-    if (!given || !given->native || !native)
-      built = detail::fidelity_reference(iso, static_cast<Label>(opt.background), native);
-    const detail::FidelityReference<D>& ref = built ? *built : *given;
+    const detail::FidelityReference<D>& ref = reference();
     std::vector<char> use(mesh.cells.size(), 1);
     for (std::size_t c = 0; c < mesh.cells.size(); ++c) use[c] = mesh.labels[c] != opt.background;
     const auto facets = detail::mesh_boundary_facets(mesh, g.neighbors, use, opt.background);

@@ -37,8 +37,8 @@ FidelityReference<D> fidelity_reference(const IsoGrid<D>& iso, Label background,
     ref.grid = iso;
     ref.scale.fill(1.0);
   }
-  const auto lab = grid_labels(ref.grid);
-  ref.faces = image_faces(ref.grid, lab, background);
+  std::vector<Label> storage;
+  ref.faces = image_faces(ref.grid, grid_labels(ref.grid, storage), background);
   return ref;
 }
 

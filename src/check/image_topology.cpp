@@ -33,7 +33,7 @@ std::int64_t linear(const IVec<D>& i, const IVec<D>& dims) {
 // numbered in `pdims` with ids of type Id (32 bits when they fit: half the
 // memory of the largest structure here).
 template <int D, class Id>
-void add_interfaces(TopologyInvariants& out, const IsoGrid<D>& g, const std::vector<Label>& lab, Label background,
+void add_interfaces(TopologyInvariants& out, const std::vector<detail::ImageFace<D>>& voxel_faces, Label background,
                     const IVec<D>& pdims) {
   using detail::GroupedCell;
   constexpr int K = D == 3 ? 4 : 2;
@@ -43,7 +43,7 @@ void add_interfaces(TopologyInvariants& out, const IsoGrid<D>& g, const std::vec
     std::array<Id, K> v;
   };
   std::vector<Face> faces;
-  for (const auto& f : detail::image_faces(g, lab, background)) {
+  for (const auto& f : voxel_faces) {
     Face q{std::min(f.below, f.above), std::max(f.below, f.above), {}};
     IVec<D> c = f.p;
     if constexpr (D == 3) {
@@ -91,14 +91,16 @@ void add_interfaces(TopologyInvariants& out, const IsoGrid<D>& g, const std::vec
 
 }  // namespace
 
+namespace detail {
 template <int D>
-TopologyInvariants image_topology(const IsoGrid<D>& g, Label background) {
+TopologyInvariants image_topology(const IsoGrid<D>& g, Label background, const std::vector<ImageFace<D>>* faces) {
   const IVec<D> dims = g.dims;
   const std::int64_t n = g.size();
   TopologyInvariants out;
   out.background = background;
 
-  const std::vector<Label> lab = detail::grid_labels(g);
+  std::vector<Label> storage;
+  const std::vector<Label>& lab = detail::grid_labels(g, storage);
 
   // Region components: closed cubes touching anywhere are connected, so unite
   // with all 3^D - 1 neighbours (the forward half suffices).
@@ -290,11 +292,22 @@ TopologyInvariants image_topology(const IsoGrid<D>& g, Label background) {
   for (auto& m : out.materials) std::sort(m.region.euler.begin(), m.region.euler.end());
   comp = {};
 
+  std::vector<detail::ImageFace<D>> made;
+  if (!faces) made = detail::image_faces(g, lab, background), faces = &made;
   if (npoints < (std::int64_t(1) << 31))
-    add_interfaces<D, std::int32_t>(out, g, lab, background, pdims);
+    add_interfaces<D, std::int32_t>(out, *faces, background, pdims);
   else
-    add_interfaces<D, std::int64_t>(out, g, lab, background, pdims);
+    add_interfaces<D, std::int64_t>(out, *faces, background, pdims);
   return out;
+}
+
+template TopologyInvariants image_topology(const IsoGrid<2>&, Label, const std::vector<ImageFace<2>>*);
+template TopologyInvariants image_topology(const IsoGrid<3>&, Label, const std::vector<ImageFace<3>>*);
+}  // namespace detail
+
+template <int D>
+TopologyInvariants image_topology(const IsoGrid<D>& g, Label background) {
+  return detail::image_topology<D>(g, background, nullptr);
 }
 
 template TopologyInvariants image_topology(const IsoGrid<2>&, Label);

@@ -224,7 +224,9 @@ Refined refine(const IsoGrid<3>& grid, const RefineOptions& opt) {
   t0 = now();
   double t_analysis = 0, t_surface = 0, t_fidelity = 0, t_verify = 0;
   FidelityMemo<3> fidelity_memo;  // what the last fidelity round proved
-  rf.image_topology = image_topology(native_grid(grid), opt.background);
+  // The reference's faces are the native voxels' when it is measured on them.
+  rf.image_topology = detail::image_topology(native_grid(grid), opt.background,
+                                             rf.reference.grid.identity ? &rf.reference.faces : nullptr);
   const TopologyInvariants& image_topo = rf.image_topology;
   rf.stats.seconds.emplace_back("image topology", now() - t0);
   // Rounds: analyse the active leaves (all at first; then those whose

@@ -78,7 +78,9 @@ Refined2 refine_2d(const IsoGrid<2>& grid, const RefineOptions& opt) {
   require_reachable_bounds(grid, opt.h_im, opt.h_mi, opt.background, opt.world_unit);
   rf.reference = detail::fidelity_reference(grid, opt.background, opt.native);
   const auto& ref = rf.reference;
-  rf.image_topology = image_topology(native_grid(grid), opt.background);
+  // The reference's faces are the native voxels' when it is measured on them.
+  rf.image_topology = detail::image_topology(native_grid(grid), opt.background,
+                                             rf.reference.grid.identity ? &rf.reference.faces : nullptr);
   const TopologyInvariants& image_topo = rf.image_topology;
   rf.stats.seconds.emplace_back("setup", now() - t0);
   rf.tree = octree::make_root<2>(root_level);
