@@ -433,7 +433,8 @@ TEST(CheckDeterminism, SameReportForOneAndTwoThreads) {
   EXPECT_EQ(a["fidelity"], b["fidelity"]);
   EXPECT_EQ(a["topology"], b["topology"]);
   EXPECT_EQ(a["quality"], b["quality"]);
-  EXPECT_EQ(a["validity"]["inverted"], b["validity"]["inverted"]);
+  EXPECT_EQ(a["validity"], b["validity"]);  // the volumes too, to the last bit
+  EXPECT_EQ(a, b);
 }
 
 TEST(CheckFidelity, BracketIsTightOnSlantedMeshes) {

@@ -1,7 +1,6 @@
 #include "check/validity.hpp"
 
 #include <fmt/format.h>
-#include <tbb/combinable.h>
 #include <tbb/parallel_for.h>
 #include <tbb/parallel_sort.h>
 
@@ -181,9 +180,10 @@ ValidityReport mesh_validity(const MeshGeometry<D>& g, std::int32_t background, 
   // Orientation, volumes.
   std::vector<signed char> orient(n, 0);
   std::atomic<std::int64_t> inverted{0}, degenerate{0}, repeated{0};
-  tbb::combinable<std::map<std::int32_t, double>> vol_local;
+  // Each cell's volume (-1: not measured), summed per label in cell order
+  // below: the same report whatever the scheduling.
+  std::vector<double> cell_volume(n, -1.0);
   tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 4096), [&](const auto& range) {
-    auto& vol = vol_local.local();
     for (std::size_t c = range.begin(); c != range.end(); ++c) {
       const auto& cell = mesh.cells[c];
       bool rep = false;
@@ -204,14 +204,13 @@ ValidityReport mesh_validity(const MeshGeometry<D>& g, std::int32_t background, 
         ++degenerate;
         example(fmt::format("cell {} is degenerate (zero volume)", c));
       }
-      vol[mesh.labels[c]] += std::abs(volume) * unit_volume;
+      cell_volume[c] = std::abs(volume) * unit_volume;
     }
   });
   r.inverted = inverted, r.degenerate = degenerate, r.repeated_vertex = repeated;
   std::map<std::int32_t, double> volumes;
-  vol_local.combine_each([&](const std::map<std::int32_t, double>& m) {
-    for (const auto& [l, v] : m) volumes[l] += v;
-  });
+  for (std::size_t c = 0; c < n; ++c)
+    if (cell_volume[c] >= 0) volumes[mesh.labels[c]] += cell_volume[c];
   for (const auto& [l, v] : volumes)
     if (l != background) r.volumes.push_back({l, v, 0.0});
 
