@@ -77,6 +77,29 @@ TEST(Bvh, ParallelBuildEqualsTheOneThreadBuild) {
     }
   }
   for (int s : seen) ASSERT_EQ(s, 1);
+  // Leaves list their ids ascending; every node's box is the tight box of the
+  // primitives below it (inner boxes are made from the children's).
+  std::vector<std::array<double, 6>> tight(one.nodes.size());
+  for (std::size_t k = one.nodes.size(); k-- > 0;) {
+    const auto& nd = one.nodes[k];
+    auto& t = tight[k];
+    t = {1e300, 1e300, 1e300, -1e300, -1e300, -1e300};
+    auto add = [&](const std::array<double, 6>& u) {
+      for (int a = 0; a < 3; ++a) t[a] = std::min(t[a], u[a]), t[3 + a] = std::max(t[3 + a], u[3 + a]);
+    };
+    if (nd.left >= 0) {
+      add(tight[static_cast<std::size_t>(nd.left)]), add(tight[static_cast<std::size_t>(nd.right)]);
+    } else {
+      for (std::int32_t j = nd.begin; j < nd.end; ++j) {
+        const auto i = static_cast<std::size_t>(one.order[static_cast<std::size_t>(j)]);
+        if (j > nd.begin) {
+          ASSERT_LT(one.order[static_cast<std::size_t>(j) - 1], one.order[static_cast<std::size_t>(j)]);
+        }
+        add({b.lo[i][0], b.lo[i][1], b.lo[i][2], b.hi[i][0], b.hi[i][1], b.hi[i][2]});
+      }
+    }
+    for (int a = 0; a < 3; ++a) ASSERT_TRUE(nd.lo[a] == t[a] && nd.hi[a] == t[3 + a]) << k;
+  }
 }
 
 TEST(Bvh, NearestAndOverlapAgreeWithBruteForce) {

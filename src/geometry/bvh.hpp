@@ -1,6 +1,7 @@
 // A bounding-volume hierarchy over primitives given by their boxes, in flat
 // arrays, for nearest-primitive and box-overlap queries. Built by recursive
-// median splits on the longest axis; deterministic. The tree's shape depends on
+// median splits on the longest axis; deterministic (the tree, each leaf's ids
+// ascending, depends on the primitives alone). The tree's shape depends on
 // the primitive count alone, so every node's index is known before it is built
 // (preorder) and large halves are built in parallel with the same result.
 #pragma once
@@ -32,14 +33,17 @@ struct Bvh {
   void build(const std::vector<P<D>>& lo, const std::vector<P<D>>& hi) {
     const auto n = static_cast<std::int32_t>(lo.size());
     order.resize(static_cast<std::size_t>(n));
-    std::iota(order.begin(), order.end(), 0);
     nodes.clear();
     if (n == 0) return;
     nodes.resize(static_cast<std::size_t>(node_count(n)));
-    std::vector<P<D>> cen(lo.size());
-    for (std::size_t i = 0; i < lo.size(); ++i)
-      for (int a = 0; a < D; ++a) cen[i][a] = 0.5 * (lo[i][a] + hi[i][a]);
-    build_node(0, 0, n, lo, hi, cen);
+    // Centres with their ids, moved by the splits: each node reads its own
+    // contiguous range, not the primitives scattered through memory.
+    std::vector<Item> items(lo.size());
+    for (std::size_t i = 0; i < lo.size(); ++i) {
+      items[i].id = static_cast<std::int32_t>(i);
+      for (int a = 0; a < D; ++a) items[i].c[a] = 0.5 * (lo[i][a] + hi[i][a]);
+    }
+    build_node(0, 0, n, lo, hi, items);
   }
 
   // Nodes of the tree over n primitives: one leaf up to kLeafSize, else the
@@ -161,45 +165,58 @@ struct Bvh {
     return {1 + c + c1, 1 + 2 * c1};                 // count(2k + 1), count(2k + 2)
   }
 
+  struct Item {
+    P<D> c;
+    std::int32_t id;
+  };
+
+  // The node over items [b, e): a leaf (its ids ascending) or a split at the
+  // median centre along the axis where the centres spread most (ties by id:
+  // a total order, so the halves are the same sets whatever the order of the
+  // range). Boxes are those of the node's primitives, leaves' from the
+  // primitives and inner nodes' from their children.
   void build_node(std::int32_t id, std::int32_t b, std::int32_t e, const std::vector<P<D>>& lo, const std::vector<P<D>>& hi,
-                  const std::vector<P<D>>& cen) {
+                  std::vector<Item>& items) {
     Node nd;
     nd.lo.fill(std::numeric_limits<double>::infinity());
     nd.hi.fill(-std::numeric_limits<double>::infinity());
-    P<D> clo = nd.lo, chi = nd.hi;
-    for (std::int32_t k = b; k < e; ++k) {
-      const auto i = static_cast<std::size_t>(order[static_cast<std::size_t>(k)]);
-      for (int a = 0; a < D; ++a) {
-        nd.lo[a] = std::min(nd.lo[a], lo[i][a]);
-        nd.hi[a] = std::max(nd.hi[a], hi[i][a]);
-        clo[a] = std::min(clo[a], cen[i][a]);
-        chi[a] = std::max(chi[a], cen[i][a]);
-      }
-    }
     if (e - b <= kLeafSize) {
+      std::sort(items.begin() + b, items.begin() + e, [](const Item& x, const Item& y) { return x.id < y.id; });
+      for (std::int32_t k = b; k < e; ++k) {
+        const auto i = static_cast<std::size_t>(items[static_cast<std::size_t>(k)].id);
+        order[static_cast<std::size_t>(k)] = static_cast<std::int32_t>(i);
+        for (int a = 0; a < D; ++a) nd.lo[a] = std::min(nd.lo[a], lo[i][a]), nd.hi[a] = std::max(nd.hi[a], hi[i][a]);
+      }
       nd.begin = b, nd.end = e;
       nodes[static_cast<std::size_t>(id)] = nd;
       return;
+    }
+    P<D> clo = nd.lo, chi = nd.hi;
+    for (std::int32_t k = b; k < e; ++k) {
+      const auto& c = items[static_cast<std::size_t>(k)].c;
+      for (int a = 0; a < D; ++a) clo[a] = std::min(clo[a], c[a]), chi[a] = std::max(chi[a], c[a]);
     }
     int axis = 0;
     for (int a = 1; a < D; ++a)
       if (chi[a] - clo[a] > chi[axis] - clo[axis]) axis = a;
     const std::int32_t m = b + (e - b) / 2;
-    std::nth_element(order.begin() + b, order.begin() + m, order.begin() + e, [&](std::int32_t x, std::int32_t y) {
-      const double cx = cen[static_cast<std::size_t>(x)][axis], cy = cen[static_cast<std::size_t>(y)][axis];
-      return cx < cy || (cx == cy && x < y);
+    std::nth_element(items.begin() + b, items.begin() + m, items.begin() + e, [axis](const Item& x, const Item& y) {
+      return x.c[axis] < y.c[axis] || (x.c[axis] == y.c[axis] && x.id < y.id);
     });
     nd.left = id + 1;
     nd.right = id + 1 + node_count(m - b);
-    nodes[static_cast<std::size_t>(id)] = nd;
-    auto left = [&] { build_node(nd.left, b, m, lo, hi, cen); };
-    auto right = [&] { build_node(nd.right, m, e, lo, hi, cen); };
+    auto left = [&] { build_node(nd.left, b, m, lo, hi, items); };
+    auto right = [&] { build_node(nd.right, m, e, lo, hi, items); };
     if (e - b >= kParallelGrain) {
       tbb::parallel_invoke(left, right);
     } else {
       left();
       right();
     }
+    const Node& l = nodes[static_cast<std::size_t>(nd.left)];
+    const Node& r = nodes[static_cast<std::size_t>(nd.right)];
+    for (int a = 0; a < D; ++a) nd.lo[a] = std::min(l.lo[a], r.lo[a]), nd.hi[a] = std::max(l.hi[a], r.hi[a]);
+    nodes[static_cast<std::size_t>(id)] = nd;
   }
 };
 
