@@ -263,7 +263,21 @@ bool leaf_conditions(const LinearTree<3>& t, std::size_t i, const RootedGrid<3>&
   const std::int32_t s = t.leaf_size(i);
   const std::int64_t n1 = s + 1;
   auto vid = [&](std::int32_t x, std::int32_t y, std::int32_t z) { return x + n1 * (y + n1 * static_cast<std::int64_t>(z)); };
-  auto at = [&](std::int32_t x, std::int32_t y, std::int32_t z) { return g.at({A[0] + x, A[1] + y, A[2] + z}); };
+  // A two-material leaf reads every voxel and its faces: its voxels and one
+  // layer around are read first, a row at a time (large leaves: most of
+  // their cost was the per-voxel lookup). Others read only their sides.
+  const std::int32_t B = s + 2;
+  const bool blocked = ls.n == 2 && s >= 4;
+  thread_local std::vector<Label> block;
+  if (blocked) {
+    block.resize(static_cast<std::size_t>(B) * static_cast<std::size_t>(B) * static_cast<std::size_t>(B));
+    for (std::int32_t z = -1; z <= s; ++z)
+      for (std::int32_t y = -1; y <= s; ++y)
+        g.row({A[0] - 1, A[1] + y, A[2] + z}, B, block.data() + static_cast<std::size_t>(B) * static_cast<std::size_t>(y + 1 + B * (z + 1)));
+  }
+  auto at = [&](std::int32_t x, std::int32_t y, std::int32_t z) {
+    return blocked ? block[static_cast<std::size_t>(x + 1 + B * (y + 1 + B * (z + 1)))] : g.at({A[0] + x, A[1] + y, A[2] + z});
+  };
   // A uniform leaf's side against a uniform neighbouring cube of its size and
   // label holds no image face: it is not scanned (most uniform leaves have no
   // image face at all, and scanning their sides was most of their cost).

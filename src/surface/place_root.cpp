@@ -14,13 +14,21 @@ octree::RootedGrid<D> place_root(const IsoGrid<D>& grid, Label background, doubl
   IVec<D> lo{}, hi{};
   lo.fill(std::numeric_limits<std::int64_t>::max());
   hi.fill(std::numeric_limits<std::int64_t>::min());
-  const auto lab = detail::grid_labels(grid);
+  std::vector<Label> storage;
+  const auto& lab = detail::grid_labels(grid, storage);
+  // The labelled voxels' bounding box, row by row along axis 0.
   bool any = false;
-  for (std::size_t k = 0; k < lab.size(); ++k) {
-    if (lab[k] == background) continue;
+  const std::int64_t nx = grid.dims[0], rows = static_cast<std::int64_t>(lab.size()) / nx;
+  for (std::int64_t row = 0; row < rows; ++row) {
+    const Label* l = lab.data() + row * nx;
+    std::int64_t first = 0, last = nx - 1;
+    while (first < nx && l[first] == background) ++first;
+    if (first == nx) continue;
+    while (l[last] == background) --last;
     any = true;
-    std::int64_t r = static_cast<std::int64_t>(k);
-    for (int a = 0; a < D; ++a) {
+    lo[0] = std::min(lo[0], first), hi[0] = std::max(hi[0], last);
+    std::int64_t r = row;
+    for (int a = 1; a < D; ++a) {
       const std::int64_t j = r % grid.dims[a];
       r /= grid.dims[a];
       lo[a] = std::min(lo[a], j), hi[a] = std::max(hi[a], j);
