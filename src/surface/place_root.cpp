@@ -1,5 +1,6 @@
 #include "surface/place_root.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <string>
@@ -14,11 +15,14 @@ octree::RootedGrid<D> place_root(const IsoGrid<D>& grid, Label background, doubl
   IVec<D> lo{}, hi{};
   lo.fill(std::numeric_limits<std::int64_t>::max());
   hi.fill(std::numeric_limits<std::int64_t>::min());
-  std::vector<Label> storage;
-  const auto& lab = detail::grid_labels(grid, storage);
-  // The labelled voxels' bounding box, row by row along axis 0.
+  // The labelled voxels' bounding box, on the native voxels (row by row
+  // along axis 0), then on the grid: a resampling maps each axis monotonely
+  // onto the native one, so the labelled cells' box is the preimage of the
+  // native box's ends.
+  const LabelImage<D>& image = *grid.image;
+  const auto& lab = image.labels;
   bool any = false;
-  const std::int64_t nx = grid.dims[0], rows = static_cast<std::int64_t>(lab.size()) / nx;
+  const std::int64_t nx = image.dims[0], rows = static_cast<std::int64_t>(lab.size()) / nx;
   for (std::int64_t row = 0; row < rows; ++row) {
     const Label* l = lab.data() + row * nx;
     std::int64_t first = 0, last = nx - 1;
@@ -29,11 +33,18 @@ octree::RootedGrid<D> place_root(const IsoGrid<D>& grid, Label background, doubl
     lo[0] = std::min(lo[0], first), hi[0] = std::max(hi[0], last);
     std::int64_t r = row;
     for (int a = 1; a < D; ++a) {
-      const std::int64_t j = r % grid.dims[a];
-      r /= grid.dims[a];
+      const std::int64_t j = r % image.dims[a];
+      r /= image.dims[a];
       lo[a] = std::min(lo[a], j), hi[a] = std::max(hi[a], j);
     }
   }
+  if (any && !grid.identity)
+    for (int a = 0; a < D; ++a) {
+      const auto& map = grid.map[a];
+      const auto first = std::lower_bound(map.begin(), map.end(), lo[a]);
+      const auto last = std::upper_bound(map.begin(), map.end(), hi[a]);
+      lo[a] = first - map.begin(), hi[a] = (last - map.begin()) - 1;
+    }
   if (!any) throw Failure("the image holds only background (label " + std::to_string(background) + ")");
   const auto m = static_cast<std::int64_t>(std::ceil(std::max(margin, 1.0)));
   std::int64_t extent = 0;
