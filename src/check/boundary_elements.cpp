@@ -54,15 +54,6 @@ std::vector<ImageFace<D>> image_faces(const IsoGrid<D>& g, const std::vector<Lab
     p[D - 1] = last;
     std::int64_t rest = 1;
     for (int a = 1; a < D - 1; ++a) rest *= dims[a] + 1;
-    // The voxel row of q (q[1..D-1]; q[0] ignored), or -1 outside the grid.
-    auto row_of = [&](const IVec<D>& q) -> std::int64_t {
-      std::int64_t row = 0;
-      for (int a = D - 1; a >= 1; --a) {
-        if (q[a] < 0 || q[a] >= dims[a]) return -1;
-        row = row * dims[a] + q[a];
-      }
-      return row;
-    };
     auto at = [&](std::int64_t row, std::int64_t x) {
       return row >= 0 && x >= 0 && x < dims[0] ? lab[static_cast<std::size_t>(row * dims[0] + x)] : background;
     };
@@ -72,7 +63,7 @@ std::vector<ImageFace<D>> image_faces(const IsoGrid<D>& g, const std::vector<Lab
           if (++p[a] <= dims[a]) break;
           p[a] = 0;
         }
-      const std::int64_t own = row_of(p);
+      const std::int64_t own = voxel_row<D>(p, dims);
       const bool own_labelled = own >= 0 && labelled[static_cast<std::size_t>(own)];
       if (own_labelled)
         for (std::int64_t x = 0; x <= dims[0]; ++x) {
@@ -89,7 +80,7 @@ std::vector<ImageFace<D>> image_faces(const IsoGrid<D>& g, const std::vector<Lab
         if (!ok) continue;
         IVec<D> q = p;
         q[a] -= 1;
-        const std::int64_t under = row_of(q), over = p[a] < dims[a] ? own : -1;
+        const std::int64_t under = voxel_row<D>(q, dims), over = p[a] < dims[a] ? own : -1;
         if (!(own_labelled && over >= 0) && !(under >= 0 && labelled[static_cast<std::size_t>(under)])) continue;
         for (std::int64_t x = 0; x < dims[0]; ++x) {
           const Label below = at(under, x), above = at(over, x);

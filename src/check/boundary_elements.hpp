@@ -46,6 +46,19 @@ template <int D>
 std::vector<MeshFacet<D>> mesh_boundary_facets(const Mesh<D>& mesh, const std::vector<std::int32_t>& neighbors,
                                                const std::vector<char>& use, std::int32_t background);
 
+// The voxel row (axis 0) through coordinates q[1..D-1] of a grid of `dims`,
+// numbered as the labels are stored (row r holds cells r * dims[0] + [0,
+// dims[0])), or -1 outside the grid; q[0] is ignored.
+template <int D>
+std::int64_t voxel_row(const IVec<D>& q, const IVec<D>& dims) {
+  std::int64_t row = 0;
+  for (int a = D - 1; a >= 1; --a) {
+    if (q[a] < 0 || q[a] >= dims[a]) return -1;
+    row = row * dims[a] + q[a];
+  }
+  return row;
+}
+
 // Labels of every grid cell, materialised (the grid may be a resampling map).
 template <int D>
 std::vector<Label> grid_labels(const IsoGrid<D>& grid);

@@ -7,6 +7,7 @@
 #include <limits>
 #include <stdexcept>
 
+#include "check/boundary_elements.hpp"
 #include "check/complex_invariants.hpp"
 
 namespace hord::detail {
@@ -16,18 +17,6 @@ namespace {
 struct Run {
   std::int32_t x0, x1;  // voxels [x0, x1) along axis 0
 };
-
-// Voxel rows are indexed by their coordinates 1..D-1 (axis 1 fastest), as
-// the labels are stored: row r holds voxels r * dims[0] + [0, dims[0]).
-template <int D>
-std::int64_t row_index(const IVec<D>& q, const IVec<D>& dims) {
-  std::int64_t row = 0;
-  for (int a = D - 1; a >= 1; --a) {
-    if (q[a] < 0 || q[a] >= dims[a]) return -1;
-    row = row * dims[a] + q[a];
-  }
-  return row;
-}
 
 // The rows a row's voxels touch in the forward half of the neighbourhood
 // (the other half sees them from there): offsets in coordinates 1..D-1.
@@ -113,7 +102,7 @@ std::vector<MaterialTopology> region_invariants(const std::vector<Label>& lab, c
         IVec<D> q2 = q;
         for (int a = 1; a < D; ++a) q2[a] += o[a];
         if (q2[D - 1] >= z_end) continue;
-        const std::int64_t r2 = row_index<D>(q2, dims);
+        const std::int64_t r2 = voxel_row<D>(q2, dims);
         if (r2 >= 0) join_rows(r, r2);
       }
     }
@@ -170,7 +159,7 @@ std::vector<MaterialTopology> region_invariants(const std::vector<Label>& lab, c
       for (int h = 0; h < H; ++h) {
         IVec<D> q = p;
         for (int a = 1; a < D; ++a) q[a] = p[a] - 1 + ((h >> (a - 1)) & 1);
-        row[static_cast<std::size_t>(h)] = row_index<D>(q, dims);
+        row[static_cast<std::size_t>(h)] = voxel_row<D>(q, dims);
         if (row[static_cast<std::size_t>(h)] < 0) continue;
         const auto r = static_cast<std::size_t>(row[static_cast<std::size_t>(h)]);
         for (std::int64_t k = first[r]; k < first[r + 1]; ++k) {
