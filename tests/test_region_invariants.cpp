@@ -134,8 +134,8 @@ void random_images(std::uint32_t seed, int trials) {
 
 }  // namespace
 
-TEST(RegionInvariants, RandomImagesCountLikeTheLatticeCellsIn3D) { random_images<3>(11, 300); }
-TEST(RegionInvariants, RandomImagesCountLikeTheLatticeCellsIn2D) { random_images<2>(12, 600); }
+TEST(RegionInvariants, LabelImagesAtRandomCountLikeTheLatticeCellsIn3D) { random_images<3>(11, 300); }
+TEST(RegionInvariants, LabelImagesAtRandomCountLikeTheLatticeCellsIn2D) { random_images<2>(12, 600); }
 
 // Two cubes meeting at one corner: one component (closed cubes), χ 1; a
 // ring of voxels around a hole: χ 0; two long runs touching diagonally at
