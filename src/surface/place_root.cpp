@@ -5,8 +5,8 @@
 #include <limits>
 #include <string>
 
-#include "check/boundary_elements.hpp"
 #include "hord/error.hpp"
+#include "hord/image.hpp"
 
 namespace hord::surface {
 
