@@ -1,6 +1,7 @@
 #include "complex_invariants.hpp"
 
 #include <tbb/parallel_for.h>
+#include <tbb/task_arena.h>
 
 #include <algorithm>
 #include <limits>
@@ -122,11 +123,21 @@ std::vector<ComplexInvariants> complex_invariants(std::vector<GroupedCell<K, Id>
     std::vector<std::size_t> at(start.begin(), start.end() - 1);
     for (std::size_t i = 0; i < cells.size(); ++i) order[at[static_cast<std::size_t>(cells[i].group)]++] = i;
   }
-  tbb::parallel_for(std::int32_t(0), num_groups, [&](std::int32_t g) {
+  auto group = [&](std::int32_t g) {
     const std::size_t b = start[static_cast<std::size_t>(g)], e = start[static_cast<std::size_t>(g) + 1];
     if (b == e) return;
     out[static_cast<std::size_t>(g)].euler = group_euler<K, Id>(cells, order.data() + b, e - b);
-  });
+  };
+  // Small complexes (a leaf's, a face's: the refinement asks for hundreds of
+  // thousands) on the calling thread: tasks cost more than they save there.
+  // Large ones in parallel, isolated: a thread waiting for them must not take
+  // up other work of an enclosing parallel loop, whose per-thread scratch it
+  // would overwrite mid-use.
+  if (cells.size() < 4096) {
+    for (std::int32_t g = 0; g < num_groups; ++g) group(g);
+  } else {
+    tbb::this_task_arena::isolate([&] { tbb::parallel_for(std::int32_t(0), num_groups, group); });
+  }
   return out;
 }
 

@@ -8,7 +8,6 @@
 #include <cstdio>
 #include <cstdlib>
 #include <atomic>
-#include <map>
 
 #include "check/complex_invariants.hpp"
 #include "check/pixel_invariants.hpp"
@@ -24,7 +23,9 @@ void mark(std::vector<char>& split, std::int64_t leaf) {
 
 struct UF {
   std::vector<int> p;
-  explicit UF(std::size_t n) : p(n) {
+  explicit UF(std::size_t n) { reset(n); }
+  void reset(std::size_t n) {
+    p.resize(n);
     for (std::size_t i = 0; i < n; ++i) p[i] = static_cast<int>(i);
   }
   int find(int x) {
@@ -39,6 +40,10 @@ bool uniform(const std::vector<LabelSet>& ls, std::int64_t leaf) {
 }
 Label uniform_label(const std::vector<LabelSet>& ls, std::int64_t leaf, Label bg) {
   return leaf < 0 ? bg : ls[static_cast<std::size_t>(leaf)].a;
+}
+// An unordered label pair as one key: (smaller, larger), ordered as the pairs are.
+std::uint32_t pair_key(Label x, Label y) {
+  return static_cast<std::uint32_t>(std::min(x, y)) << 16 | std::max(x, y);
 }
 
 // ------------------------------------------------------------------ edges
@@ -290,8 +295,13 @@ bool leaf_conditions(const LinearTree<3>& t, std::size_t i, const RootedGrid<3>&
     const LabelSet o = pyramid.query(q, t.levels[i]);
     return o.n == 1 && o.a == ls.a;
   };
-  std::vector<std::array<std::int64_t, 4>> all;
-  std::map<std::pair<Label, Label>, std::vector<std::array<std::int64_t, 4>>> image_pairs;
+  // The image faces (all, for the disk test) and per label pair (keyed by
+  // pair_key), in per-thread storage: a map of vectors was a dozen heap
+  // allocations per leaf.
+  thread_local std::vector<std::array<std::int64_t, 4>> all;
+  thread_local std::vector<std::pair<std::uint32_t, std::array<std::int64_t, 4>>> image_pairs;
+  all.clear();
+  image_pairs.clear();
   for (int a = 0; a < 3; ++a) {
     const int b = (a + 1) % 3, c = (a + 2) % 3;
     for (std::int32_t k = 0; k <= s; ++k) {
@@ -315,7 +325,7 @@ bool leaf_conditions(const LinearTree<3>& t, std::size_t i, const RootedGrid<3>&
             q[static_cast<std::size_t>(j)] = vid(p[0], p[1], p[2]);
           }
           if (!voxels_known) all.push_back(q);
-          image_pairs[{std::min(l0, l1), std::max(l0, l1)}].push_back(q);
+          image_pairs.push_back({pair_key(l0, l1), q});
         }
     }
   }
@@ -330,7 +340,9 @@ bool leaf_conditions(const LinearTree<3>& t, std::size_t i, const RootedGrid<3>&
     // bounds tests below); the others are b.
     const std::int32_t P = s + 2;
     const std::int32_t PP = P * P;
-    std::vector<std::uint8_t> is_a(static_cast<std::size_t>(PP) * static_cast<std::size_t>(P), 0);
+    thread_local std::vector<std::uint8_t> is_a, mask;
+    thread_local std::vector<std::int32_t> stack;
+    is_a.assign(static_cast<std::size_t>(PP) * static_cast<std::size_t>(P), 0);
     for (std::int32_t z = 0; z < s; ++z)
       for (std::int32_t y = 0; y < s; ++y)
         for (std::int32_t x = 0; x < s; ++x)
@@ -343,8 +355,7 @@ bool leaf_conditions(const LinearTree<3>& t, std::size_t i, const RootedGrid<3>&
           for (int dx = -1; dx <= 1; ++dx)
             if (dx || dy || dz) nbr[m++] = dx + P * dy + PP * dz;
     }
-    std::vector<std::uint8_t> mask(is_a.size());
-    std::vector<std::int32_t> stack;
+    mask.resize(is_a.size());
     for (Label L : {ls.a, ls.b}) {
       // mask: 0 outside the leaf or not L, 1 L, 2 reached.
       std::size_t count = 0;
@@ -398,38 +409,56 @@ bool leaf_conditions(const LinearTree<3>& t, std::size_t i, const RootedGrid<3>&
   if (voxels_ok) *voxels_ok = 1;  // the conditions above hold for good
   // Interfaces per label pair: image voxel faces in the closed leaf against the
   // coarse triangles in it (the fan over the cycle and the face sectors).
-  std::map<std::pair<Label, Label>, std::vector<std::array<std::int64_t, 3>>> coarse_pairs;
+  thread_local std::vector<std::pair<std::uint32_t, std::array<std::int64_t, 3>>> coarse_pairs;
+  coarse_pairs.clear();
   auto pack = [](const Lattice<3>& p) {
     return static_cast<std::int64_t>(p[0]) | static_cast<std::int64_t>(p[1]) << 21 | static_cast<std::int64_t>(p[2]) << 42;
   };
   const Lattice<3> C{2 * A[0] + s, 2 * A[1] + s, 2 * A[2] + s};
   for (const auto& sc : sectors)
-    if (sc.label != sc.other)
-      coarse_pairs[{std::min(sc.label, sc.other), std::max(sc.label, sc.other)}].push_back({pack(sc.centre), pack(sc.v), pack(sc.w)});
+    if (sc.label != sc.other) coarse_pairs.push_back({pair_key(sc.label, sc.other), {pack(sc.centre), pack(sc.v), pack(sc.w)}});
   if (ls.n == 2)
     for (const auto& [ea, eb] : cycle)  // the interface: the cone from the centre over the cycle
-      coarse_pairs[{ls.a, ls.b}].push_back({pack(C), pack(ea), pack(eb)});
-  if (image_pairs.size() != coarse_pairs.size()) {
+      coarse_pairs.push_back({pair_key(ls.a, ls.b), {pack(C), pack(ea), pack(eb)}});
+  // Grouped by label pair, pairs ascending (the order within a pair does not
+  // change its invariants).
+  auto by_pair = [](const auto& x, const auto& y) { return x.first < y.first; };
+  std::sort(image_pairs.begin(), image_pairs.end(), by_pair);
+  std::sort(coarse_pairs.begin(), coarse_pairs.end(), by_pair);
+  // The same label pairs on both sides, each pair's cells numbered as its group.
+  std::vector<GroupedCell<4>> iq;
+  std::vector<GroupedCell<3>> ct;
+  std::int32_t gi = -1;
+  std::size_t jc = 0;
+  bool several = false;
+  for (std::size_t k = 0; k < image_pairs.size(); ++k) {
+    const std::uint32_t key = image_pairs[k].first;
+    if (k == 0 || key != image_pairs[k - 1].first) {
+      ++gi;
+      if (jc == coarse_pairs.size() || coarse_pairs[jc].first != key) {
+        ++local_topology;
+        return false;
+      }
+      for (; jc < coarse_pairs.size() && coarse_pairs[jc].first == key; ++jc) ct.push_back({gi, coarse_pairs[jc].second});
+    }
+    several |= key != image_pairs[0].first;
+  }
+  ++gi;  // the number of pairs
+  if (jc != coarse_pairs.size()) {
     ++local_topology;
     return false;
   }
-  std::vector<GroupedCell<4>> iq;
-  std::vector<GroupedCell<3>> ct;
-  std::int32_t gi = 0;
-  auto jt = coarse_pairs.begin();
-  for (auto it = image_pairs.begin(); it != image_pairs.end(); ++it, ++jt, ++gi) {
-    if (it->first != jt->first) {
-      ++local_topology;
-      return false;
+  // One label pair: its faces are all the image faces, one disk (the test
+  // above, now or in an earlier round): one component, χ = 1.
+  if (several) {
+    std::int32_t g = -1;
+    for (std::size_t k = 0; k < image_pairs.size(); ++k) {
+      if (k == 0 || image_pairs[k].first != image_pairs[k - 1].first) ++g;
+      iq.push_back({g, image_pairs[k].second});
     }
-    // One label pair: its faces are all the image faces, one disk (the test
-    // above, now or in an earlier round): one component, χ = 1.
-    if (image_pairs.size() > 1)
-      for (const auto& q : it->second) iq.push_back({gi, q});
-    for (const auto& tr : jt->second) ct.push_back({gi, tr});
   }
-  const auto ii = image_pairs.size() > 1 ? detail::complex_invariants<4>(std::move(iq), gi)
-                                         : std::vector<ComplexInvariants>{ComplexInvariants{{1}}};
+  const auto ii = several ? detail::complex_invariants<4>(std::move(iq), gi)
+                          : std::vector<ComplexInvariants>{ComplexInvariants{{1}}};
   const auto ci = detail::complex_invariants<3>(std::move(ct), gi);
   for (std::int32_t k = 0; k < gi; ++k)
     if (!(ii[static_cast<std::size_t>(k)] == ci[static_cast<std::size_t>(k)])) {
@@ -449,16 +478,18 @@ bool surface_cycle_ok(const std::vector<Sector>& sec, const LabelSet& ls, std::v
   bool closed = false;
   const auto edges = sector_edges(sec, &closed);
   if (!closed) return false;
-  UF uf(sec.size());
+  thread_local UF uf(0), cu(0);
+  uf.reset(sec.size());
   std::vector<std::pair<Lattice<3>, Lattice<3>>> cycle;
-  std::vector<Lattice<3>> ends;
+  thread_local std::vector<std::uint64_t> ends, vs;  // the cycle's vertices by ordered_key
+  ends.clear(), vs.clear();
   for (const auto& e : edges) {
     if (sec[static_cast<std::size_t>(e.s0)].label == sec[static_cast<std::size_t>(e.s1)].label) {
       uf.unite(e.s0, e.s1);
     } else {
       cycle.emplace_back(e.a, e.b);
-      ends.push_back(e.a);
-      ends.push_back(e.b);
+      ends.push_back(octree::ordered_key(e.a));
+      ends.push_back(octree::ordered_key(e.b));
     }
   }
   int root_a = -1, root_b = -1;
@@ -470,7 +501,6 @@ bool surface_cycle_ok(const std::vector<Sector>& sec, const LabelSet& ls, std::v
   }
   // Every cycle vertex in exactly two cycle edges, and the cycle connected.
   std::sort(ends.begin(), ends.end());
-  std::vector<Lattice<3>> vs;
   for (std::size_t i = 0; i < ends.size();) {
     std::size_t j = i;
     while (j < ends.size() && ends[j] == ends[i]) ++j;
@@ -478,8 +508,10 @@ bool surface_cycle_ok(const std::vector<Sector>& sec, const LabelSet& ls, std::v
     vs.push_back(ends[i]);
     i = j;
   }
-  UF cu(vs.size());
-  auto id = [&](const Lattice<3>& v) { return static_cast<int>(std::lower_bound(vs.begin(), vs.end(), v) - vs.begin()); };
+  cu.reset(vs.size());
+  auto id = [&](const Lattice<3>& v) {
+    return static_cast<int>(std::lower_bound(vs.begin(), vs.end(), octree::ordered_key(v)) - vs.begin());
+  };
   for (const auto& [x, y] : cycle) cu.unite(id(x), id(y));
   for (std::size_t k = 1; k < vs.size(); ++k)
     if (cu.find(static_cast<int>(k)) != cu.find(0)) return false;
@@ -532,7 +564,7 @@ FaceFan face_fan(const MinFace<3>& f, const FaceInfo& info) {
 FacePartition face_partition(const std::array<bool, 4>& mid, const std::array<std::array<PairType, 2>, 4>& piece) {
   FacePartition out;
   // Ring of pieces: piece j runs from perimeter vertex j to j+1.
-  std::vector<PairType> seq;
+  PerimeterArray<PairType> seq;
   for (int k = 0; k < 4; ++k) {
     seq.push_back(piece[static_cast<std::size_t>(k)][0]);
     if (mid[static_cast<std::size_t>(k)]) seq.push_back(piece[static_cast<std::size_t>(k)][1]);
@@ -541,7 +573,7 @@ FacePartition face_partition(const std::array<bool, 4>& mid, const std::array<st
   for (int j = 0; j < m; ++j)
     if (seq[static_cast<std::size_t>(j)] != seq[static_cast<std::size_t>((j + m - 1) % m)]) out.spokes.push_back(j);
   out.runs = out.spokes.empty() ? 1 : static_cast<int>(out.spokes.size());
-  std::vector<PairType> run_types;
+  PerimeterArray<PairType> run_types;
   for (int j : out.spokes) run_types.push_back(seq[static_cast<std::size_t>(j)]);
   std::sort(run_types.begin(), run_types.end());
   out.ok = std::unique(run_types.begin(), run_types.end()) == run_types.end();
@@ -608,8 +640,8 @@ std::vector<Sector> leaf_sectors(const LinearTree<3>& t, const Analysis& an, std
 
 namespace {
 // The minimal faces on leaf i's surface, found by probing across each face.
-std::vector<MinFace<3>> local_min_faces(const LinearTree<3>& t, std::size_t i) {
-  std::vector<MinFace<3>> out;
+void local_min_faces(const LinearTree<3>& t, std::size_t i, std::vector<MinFace<3>>& out) {
+  out.clear();
   const Point<3> A = t.anchor(i);
   const std::int32_t s = t.leaf_size(i);
   const auto me = static_cast<std::int64_t>(i);
@@ -635,7 +667,6 @@ std::vector<MinFace<3>> local_min_faces(const LinearTree<3>& t, std::size_t i) {
         out.push_back({ax, sa, s / 2, static_cast<std::int32_t>(side ? me : m), static_cast<std::int32_t>(side ? m : me)});
       }
     }
-  return out;
 }
 }  // namespace
 
@@ -686,14 +717,19 @@ void analyse_leaves(const LinearTree<3>& t, const RootedGrid<3>& g, const octree
       int n_known = 0;
       auto side = [&](int axis, const Point<3>& lo, std::int32_t len) {
         for (int q = 0; q < n_known; ++q)
-          if (known[q].axis == axis && known[q].len == len && known[q].lo == lo) return known[q].answer;
+          if (known[q].axis == axis && known[q].len == len && known[q].lo[0] == lo[0] && known[q].lo[1] == lo[1] &&
+              known[q].lo[2] == lo[2])
+            return known[q].answer;
         const auto answer = probe_side(axis, lo, len);
         if (n_known < 64) known[n_known++] = {axis, lo, len, answer};
         return answer;
       };
-      std::vector<Sector> sectors;
+      thread_local std::vector<Sector> sectors;
+      thread_local std::vector<MinFace<3>> faces;
+      sectors.clear();
+      local_min_faces(t, i, faces);
       bool faces_ok = true;
-      for (const auto& f : local_min_faces(t, i)) {
+      for (const auto& f : faces) {
         const FaceInfo info = analyse_face(f, t, g, ls, side, split, r_face);
         if (!info.ok) faces_ok = false;
         append_sectors(f, info, i, sectors);

@@ -18,6 +18,7 @@
 //   per material, separated by a single simple cycle.
 // One-voxel leaves never split: their surface is the voxel faces themselves.
 #pragma once
+#include <algorithm>
 #include <array>
 #include <cstdint>
 #include <string>
@@ -61,10 +62,29 @@ struct FaceInfo {
 // changes are the intersection edges; the partition is valid unless a type
 // owns two separate arcs of the perimeter (the saddle), which no fan from the
 // centre can represent: then the face is refined.
+// Up to 8 entries stored inline, one per perimeter vertex of a face (4
+// corners, 4 side midpoints): a face's fan is built for every face of every
+// analysed leaf, and growing vectors for it was most of face_fan's cost.
+template <class T>
+struct PerimeterArray {
+  std::array<T, 8> v{};
+  std::uint8_t n = 0;
+  void push_back(const T& x) { v[n++] = x; }
+  std::size_t size() const { return n; }
+  bool empty() const { return n == 0; }
+  const T& operator[](std::size_t k) const { return v[k]; }
+  T& operator[](std::size_t k) { return v[k]; }
+  const T* begin() const { return v.data(); }
+  const T* end() const { return v.data() + n; }
+  T* begin() { return v.data(); }
+  T* end() { return v.data() + n; }
+  bool operator==(const PerimeterArray& o) const { return n == o.n && std::equal(begin(), end(), o.begin()); }
+};
+
 struct FacePartition {
   bool ok = true;
   int runs = 1;                         // cyclic runs of the perimeter types
-  std::vector<int> spokes;              // perimeter vertex indices (in ring order) where the type changes
+  PerimeterArray<int> spokes;           // perimeter vertex indices (in ring order) where the type changes
 };
 FacePartition face_partition(const std::array<bool, 4>& mid, const std::array<std::array<PairType, 2>, 4>& piece);
 
@@ -158,8 +178,8 @@ std::vector<SectorEdge> sector_edges(const std::vector<Sector>& sectors, bool* c
 // Perimeter vertices and sector types of minimal face f, in cyclic order.
 struct FaceFan {
   Lattice<3> centre;
-  std::vector<Lattice<3>> ring;     // perimeter vertices
-  std::vector<PairType> sector;     // sector k spans ring[k] -> ring[k+1]
+  PerimeterArray<Lattice<3>> ring;  // perimeter vertices
+  PerimeterArray<PairType> sector;  // sector k spans ring[k] -> ring[k+1]
 };
 FaceFan face_fan(const MinFace<3>& f, const FaceInfo& info);
 
