@@ -200,7 +200,8 @@ struct Decimator {
       leaves.assign(b, w.leaves);
     }
     dead[static_cast<std::size_t>(a)] = 1;
-    // Every vertex of b's new star has a changed star.
+    // Every vertex of b's new star has a changed star (w.nb: b's neighbours,
+    // which the driver then pushes).
     edges_of(w, b, w.nb);
     changed[static_cast<std::size_t>(b)] = stamp;
     for (auto x : w.nb) changed[static_cast<std::size_t>(x)] = stamp;
@@ -256,8 +257,10 @@ struct Decimator {
     const std::uint64_t start = phase << 32;
     std::uint64_t step = 0;
     auto in_cube = [&](std::int32_t v) { return cube.contains(s.pts[static_cast<std::size_t>(v)]); };
-    auto push_edges = [&](std::int32_t v, bool all) {
-      edges_of(w, v, w.nb);
+    // w.nb holds v's neighbours already after an accepted collapse into v
+    // (its commit listed them, and nothing changed since).
+    auto push_edges = [&](std::int32_t v, bool all, bool listed = false) {
+      if (!listed) edges_of(w, v, w.nb);
       for (auto x : w.nb) {
         if (!r.contains(s.pts[static_cast<std::size_t>(x)])) {
           deferred[static_cast<std::size_t>(v)] = 1;  // the neighbour is another block's
@@ -311,7 +314,7 @@ struct Decimator {
         if (o == kDeferred) deferred[static_cast<std::size_t>(from)] = 1;
         ok = o == kAccepted;
       }
-      if (ok) push_edges(to, false);
+      if (ok) push_edges(to, false, true);
     }
     // A vertex with a deferred edge stays a candidate for the next sweep.
     for (auto v : verts)
