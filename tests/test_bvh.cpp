@@ -313,5 +313,37 @@ TEST(CertifyPiece, DecidesLikeThePlainProcedure) {
   EXPECT_GT(no, 300);
 }
 
+// violations over a subset (by index, as the refinement's incremental
+// fidelity rounds ask) flags what it flags for a copy of those pieces.
+TEST(Violations, ASubsetByIndexAnswersAsItsCopy) {
+  const Terrain ground = terrain(30, [](int x, int y) { return ((x * 5 + y * 2) % 4) / 2; });
+  detail::engine::FacetTargets<3> targets;
+  targets.build(ground.facets, ground.ids, ground.pts, ground.ipts, 0.0);
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<double> xy(2, 28), z(0, 3), side(0.5, 4);
+  std::vector<detail::engine::BoxPiece<3>> all;
+  for (int k = 0; k < 800; ++k) {
+    const P<3> o{xy(rng), xy(rng), z(rng)};
+    all.push_back(detail::engine::BoxPiece<3>::from(geom::BoxFace<3>{2, o[2], {o[0], o[1], o[2]}, {o[0] + side(rng), o[1] + side(rng), o[2]}}));
+  }
+  std::vector<std::uint32_t> subset;
+  std::vector<detail::engine::BoxPiece<3>> copy;
+  for (std::uint32_t k = 0; k < all.size(); ++k)
+    if (rng() % 3 == 0) subset.push_back(k), copy.push_back(all[k]);
+  const double bound = 1.5;
+  const auto whole = detail::engine::violations<3>(all, targets, bound, 1e-3);
+  const auto by_index = detail::engine::violations<3>(all, targets, bound, 1e-3, &subset);
+  const auto of_copy = detail::engine::violations<3>(copy, targets, bound, 1e-3);
+  ASSERT_EQ(by_index.size(), subset.size());
+  EXPECT_EQ(by_index, of_copy);
+  int bad = 0;
+  for (std::size_t q = 0; q < subset.size(); ++q) {
+    EXPECT_EQ(by_index[q], whole[subset[q]]) << q;
+    bad += by_index[q];
+  }
+  EXPECT_GT(bad, 10);
+  EXPECT_LT(bad, static_cast<int>(subset.size()) - 10);
+}
+
 }  // namespace
 }  // namespace hord

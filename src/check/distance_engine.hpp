@@ -680,14 +680,18 @@ bool certify_face(const geom::BoxFace<D>& r, const Targets& targets, double boun
 // Decides for every source piece whether max over it of the distance to the
 // targets is certainly <= bound (see certify_piece). Returns one flag per
 // source: 1 = violates (or cannot be certified).
+// With `subset`, only the sources it lists, one flag per entry of it (no
+// copy of the sources).
 template <int D, class Piece, class Targets>
-std::vector<char> violations(const std::vector<Piece>& sources, const Targets& targets, double bound, double tol) {
-  std::vector<char> bad(sources.size(), 0);
-  if (sources.empty()) return bad;
-  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, sources.size(), 64), [&](const auto& r) {
+std::vector<char> violations(const std::vector<Piece>& sources, const Targets& targets, double bound, double tol,
+                             const std::vector<std::uint32_t>* subset = nullptr) {
+  const std::size_t n = subset ? subset->size() : sources.size();
+  std::vector<char> bad(n, 0);
+  if (n == 0) return bad;
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 64), [&](const auto& r) {
     std::vector<std::pair<Piece, int>> stack;
     for (std::size_t i = r.begin(); i != r.end(); ++i)
-      bad[i] = !certify_piece<D>(sources[i], targets, bound, tol, stack);
+      bad[i] = !certify_piece<D>(sources[subset ? (*subset)[i] : i], targets, bound, tol, stack);
   });
   return bad;
 }

@@ -112,12 +112,13 @@ std::vector<char> far_from_removed(const std::vector<detail::engine::BoxPiece<D>
 // certify it (dropping them only makes distances larger).
 template <int D>
 std::vector<std::int32_t> facets_near(const std::vector<detail::MeshFacet<D>>& facets, const std::vector<std::int32_t>& ids,
-                                      const std::vector<Vec<D>>& u, const std::vector<detail::engine::BoxPiece<D>>& pieces,
-                                      double reach) {
+                                      const std::vector<Vec<D>>& u, const std::vector<detail::engine::BoxPiece<D>>& all,
+                                      const std::vector<std::uint32_t>& pieces, double reach) {
   constexpr std::size_t N = detail::engine::BoxPiece<D>::N;
   std::vector<geom::P<D>> lo(pieces.size()), hi(pieces.size());
   for (std::size_t q = 0; q < pieces.size(); ++q) {
-    lo[q] = pieces[q].c[0], hi[q] = pieces[q].c[N - 1];
+    const auto& piece = all[pieces[q]];
+    lo[q] = piece.c[0], hi[q] = piece.c[N - 1];
     for (int a = 0; a < D; ++a) lo[q][a] -= reach, hi[q][a] += reach;
   }
   geom::Bvh<D> near;
@@ -322,22 +323,30 @@ FidelityVerdict fidelity_splits(const FidelityInput<D>& in, std::vector<char>& s
     // and those within h_im of a removed facet.
     std::vector<char> piece_known(ip.size(), 0);
     if (old && old->piece_ok.size() == ip.size()) piece_known = detail_fidelity::far_from_removed<D>(ip, old->piece_ok, gone_lo, gone_hi, h_im + in.tolerance);
-    std::vector<BoxPiece<D>> check;
+    // The pieces to check, by index into ip (a copy of them was the largest
+    // transient of a round: liver, 104 B per piece); all of them when none is
+    // known (the first round, or a surface changed everywhere).
+    const bool check_all = std::find(piece_known.begin(), piece_known.end(), 1) == piece_known.end();
     std::vector<std::uint32_t> check_piece;
-    for (std::size_t k = 0; k < ip.size(); ++k)
-      if (!piece_known[k]) check.push_back(ip[k]), check_piece.push_back(static_cast<std::uint32_t>(k));
+    if (!check_all)
+      for (std::size_t k = 0; k < ip.size(); ++k)
+        if (!piece_known[k]) check_piece.push_back(static_cast<std::uint32_t>(k));
+    const std::size_t n_check = check_all ? ip.size() : check_piece.size();
     // The targets: L's facets, or when few pieces are left to check, only the
     // facets within reach of one (facets_near).
     FacetTargets<D> mesh;
-    if (!check.empty()) {
-      if (check.size() * 4 < ip.size())
-        mesh.build(facets, detail_fidelity::facets_near<D>(facets, ids.second, u, check, h_im + in.tolerance), u, iu, 0.0);
+    if (n_check) {
+      if (n_check * 4 < ip.size())
+        mesh.build(facets, detail_fidelity::facets_near<D>(facets, ids.second, u, ip, check_piece, h_im + in.tolerance), u, iu, 0.0);
       else
         mesh.build(facets, ids.second, u, iu, 0.0);
     }
-    const auto bad_c = violations<D>(check, mesh, h_im, in.tolerance);
-    std::vector<char> bad_i(ip.size(), 0);
-    for (std::size_t q = 0; q < check.size(); ++q) bad_i[check_piece[q]] = bad_c[q];
+    std::vector<char> bad_i = violations<D>(ip, mesh, h_im, in.tolerance, check_all ? nullptr : &check_piece);
+    if (!check_all) {
+      const std::vector<char> bad_c = std::move(bad_i);
+      bad_i.assign(ip.size(), 0);
+      for (std::size_t q = 0; q < check_piece.size(); ++q) bad_i[check_piece[q]] = bad_c[q];
+    }
     std::int32_t last = -1;
     for (std::size_t k = 0; k < ip.size(); ++k) {
       if (!bad_i[k] || piece_face[k] == last) continue;
@@ -349,7 +358,7 @@ FidelityVerdict fidelity_splits(const FidelityInput<D>& in, std::vector<char>& s
     }
     if (in.memo) {
       pm.facets_checked = static_cast<std::int64_t>(mp.size());
-      pm.pieces_checked = static_cast<std::int64_t>(check.size());
+      pm.pieces_checked = static_cast<std::int64_t>(n_check);
       auto& m = *pm.out;
       m.facets.resize(nf);
       m.facet_ok.resize(nf);
