@@ -98,6 +98,34 @@ TEST(RefineFidelity, IncrementalRoundsReachTheTreeOfFullRounds) {
   EXPECT_GT(with_later_rounds, 10);
 }
 
+// Freeing the analysis's edges before the surface (so that a later round
+// analyses in full instead of updating) changes no tree: freed after every
+// fidelity round, and never, as by default.
+TEST(RefineFidelity, FreedEdgesReachTheSameTree) {
+  const auto images = phantoms_and_random(28, 300, 8, 24);
+  int with_later_rounds = 0;
+  for (const auto& [im, name] : images)
+    for (double h : {0.5, 1.0}) {
+      const IsoGrid<3> iso = make_iso_grid(im);
+      SurfaceOptions so;
+      so.h_im = so.h_mi = h;
+      surface::RefineOptions ro = surface::refine_options(so, iso);
+      const surface::Refined by_default = surface::refine(iso, ro);
+      ro.release_edges_below = 1.0;
+      const surface::Refined always = surface::refine(iso, ro);
+      ro.release_edges_below = 0.0;
+      const surface::Refined never = surface::refine(iso, ro);
+      EXPECT_EQ(always.tree.keys, by_default.tree.keys) << name << " h=" << h;
+      EXPECT_EQ(always.tree.levels, by_default.tree.levels) << name << " h=" << h;
+      EXPECT_EQ(never.tree.keys, by_default.tree.keys) << name << " h=" << h;
+      EXPECT_EQ(never.tree.levels, by_default.tree.levels) << name << " h=" << h;
+      EXPECT_EQ(always.surface.tris.size(), by_default.surface.tris.size()) << name << " h=" << h;
+      with_later_rounds += always.stats.fidelity_splits > 0;
+    }
+  // Most cases split for fidelity, so a round after freed edges runs.
+  EXPECT_GT(with_later_rounds, 10);
+}
+
 // The per-leaf flags of the voxel-only conditions survive a split only on the
 // leaves that are still the same cubes; the children of a split leaf (the
 // first of which has its parent's key) start without.

@@ -237,6 +237,8 @@ Refined refine(const IsoGrid<3>& grid, const RefineOptions& opt) {
   double t_split = 0;
   std::vector<char> voxels_ok(rf.tree.size(), 0);  // per leaf: passed its voxel-only conditions
   octree::LinearTree<3> analysed_tree;  // the tree of rf.analysis
+  bool edges_released = false;          // rf.analysis has no edges: it cannot be updated
+  std::int64_t last_fidelity_splits = -1;  // leaves the last fidelity round split (-1: none yet)
   auto split_and_balance = [&](const std::vector<char>& split) {
     const double ts = now();
     const octree::LinearTree<3> before = rf.tree;
@@ -282,17 +284,29 @@ Refined refine(const IsoGrid<3>& grid, const RefineOptions& opt) {
     t = now();
     // After the first, the last full analysis is updated where the tree changed
     // (HORD_DEBUG: analysed in full, with every leaf's conditions again).
-    if (analysed_tree.size() && !std::getenv("HORD_DEBUG"))
+    if (analysed_tree.size() && !edges_released && !std::getenv("HORD_DEBUG"))
       rf.analysis = update_analysis(analysed_tree, std::move(rf.analysis), rf.tree, rf.rooted, pyramid);
     else
       rf.analysis = analyse(rf.tree, rf.rooted, pyramid, std::getenv("HORD_DEBUG") != nullptr);
     analysed_tree = rf.tree;
+    edges_released = false;
     t_analysis += now() - t;
     debug_memory("full analysis");
     if (rf.analysis.splits()) {
       rf.stats.topology_splits += static_cast<std::int64_t>(rf.analysis.splits());
       split_and_balance(rf.analysis.split);
       continue;
+    }
+    // The surface reads the analysis's faces, not its edges. After a
+    // fidelity round that split few leaves this round is likely the last:
+    // the edges (about 40 % of the analysis) are freed before the surface is
+    // built, which was the refinement's peak (aal: 569 -> 500 MB). Should
+    // fidelity split after all, the next round analyses in full instead of
+    // updating (the same analysis: tested).
+    if (last_fidelity_splits >= 0 &&
+        static_cast<double>(last_fidelity_splits) < opt.release_edges_below * static_cast<double>(rf.tree.size())) {
+      release_edges(rf.analysis);
+      edges_released = true;
     }
     t = now();
     rf.surface = build_surface(rf.tree, rf.analysis);
@@ -306,6 +320,7 @@ Refined refine(const IsoGrid<3>& grid, const RefineOptions& opt) {
     std::size_t m = 0;
     for (char c : split) m += c != 0;
     if (fv.violations > 0 && m == 0) throw Failure(unreachable_bound_message(grid, opt.h_im, opt.h_mi, opt.world_unit));
+    last_fidelity_splits = static_cast<std::int64_t>(m);
     if (std::getenv("HORD_DEBUG"))
       fmt::print(stderr, "round {}: fidelity splits {} ({:.2f}s; checked {} facets, {} pieces)\n", rf.stats.rounds, m, now() - t,
                  fidelity_memo.facets_checked, fidelity_memo.pieces_checked);

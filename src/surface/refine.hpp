@@ -36,6 +36,11 @@ struct RefineOptions {
   // Fidelity rounds after the first check only what the refinement changed
   // (FidelityMemo); false checks everything every round (for tests).
   bool incremental_fidelity = true;
+  // After a fidelity round that split fewer than this fraction of the leaves,
+  // the next round frees the analysis's edges before building the surface (it
+  // is likely the last; if not, the round after analyses in full). 1 frees
+  // them after any fidelity round, 0 never (for tests: the trees agree).
+  double release_edges_below = 1e-3;
   // Verify the whole fill's topology against the image's before returning
   // (and refine where it differs). False leaves it to the caller: hord mesh
   // checks the final mesh anyway, and meshes again with it on if that check
