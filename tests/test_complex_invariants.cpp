@@ -108,7 +108,43 @@ void random_complexes(std::uint32_t seed, int trials) {
   EXPECT_GT(several, trials / 4);
 }
 
+// Large groups (over 2^16 corners: complex_invariants sorts them by a radix
+// sort) with ids spread beyond 2^16 (two digits), against the same count.
+template <int K>
+void large_complexes(std::uint32_t seed) {
+  std::mt19937 rng(seed);
+  for (const std::int64_t spread : {std::int64_t(40000), std::int64_t(3000000000)}) {
+    const int ng = 2, ncells = 60000;  // more than 2^16 corners per group
+    std::vector<GroupedCell<K>> cells;
+    for (int i = 0; i < ncells; ++i) {
+      GroupedCell<K> c{static_cast<std::int32_t>(rng() % 2), {}};
+      const std::int64_t base = static_cast<std::int64_t>(rng() % 12000);
+      for (auto& x : c.v) x = (base + static_cast<std::int64_t>(rng() % 6)) * (spread / 12000);  // neighbours share vertices
+      cells.push_back(c);
+    }
+    const auto want = plain<K>(cells, ng);
+    ASSERT_EQ(complex_invariants<K>(cells, ng), want) << "K " << K << " spread " << spread;
+    if (spread < (std::int64_t(1) << 31)) {
+      std::vector<GroupedCell<K, std::int32_t>> narrow;
+      for (const auto& c : cells) {
+        GroupedCell<K, std::int32_t> n{c.group, {}};
+        for (int k = 0; k < K; ++k) n.v[static_cast<std::size_t>(k)] = static_cast<std::int32_t>(c.v[static_cast<std::size_t>(k)]);
+        narrow.push_back(n);
+      }
+      ASSERT_EQ((complex_invariants<K, std::int32_t>(narrow, ng)), want) << "K " << K << " spread " << spread;
+    }
+    int multi = 0;
+    for (const auto& w : want) multi += w.components() > 1;
+    EXPECT_GT(multi, 0);
+  }
+}
+
 }  // namespace
+
+TEST(ComplexInvariants, LargeGroupsCountLikeSets) {
+  large_complexes<3>(4);
+  large_complexes<4>(5);
+}
 
 TEST(ComplexInvariants, RandomSegmentComplexesCountLikeSets) { random_complexes<2>(1, 3000); }
 TEST(ComplexInvariants, RandomTriangleComplexesCountLikeSets) { random_complexes<3>(2, 3000); }

@@ -44,12 +44,39 @@ std::vector<std::int64_t> group_euler(const std::vector<GroupedCell<K, Id>>& all
   };
   if (n * K > std::numeric_limits<std::uint32_t>::max()) throw std::length_error("complex_invariants: too many cells in one group");
   std::vector<Corner> corners(n * K);
+  bool narrow = true;  // every vertex id in [0, 2^32)
+  std::uint64_t max_v = 0;
   for (std::size_t i = 0; i < n; ++i)
     for (int k = 0; k < K; ++k) {
       const std::size_t slot = i * K + static_cast<std::size_t>(k);
-      corners[slot] = {cell_vertices(i)[static_cast<std::size_t>(k)], static_cast<std::uint32_t>(slot)};
+      const Id v = cell_vertices(i)[static_cast<std::size_t>(k)];
+      corners[slot] = {v, static_cast<std::uint32_t>(slot)};
+      narrow = narrow && v >= 0 && static_cast<std::uint64_t>(v) <= 0xffffffffu;
+      if (v > 0) max_v = std::max(max_v, static_cast<std::uint64_t>(v));
     }
-  std::sort(corners.begin(), corners.end());
+  // By (vertex, slot). The corners are in slot order, so a stable sort by
+  // vertex alone gives that order: for large groups a radix sort of 16-bit
+  // digits (the image's interfaces on aal upsampled 2x: complex_invariants
+  // 0.70 -> 0.44-0.53 s), else the comparison sort.
+  if (narrow && corners.size() >= (std::size_t(1) << 16)) {
+    std::vector<Corner> tmp(corners.size());
+    std::vector<std::uint32_t> count(std::size_t(1) << 16);
+    for (int shift = 0; shift < 32 && (max_v >> shift) != 0; shift += 16) {
+      auto digit = [shift](const Corner& c) { return static_cast<std::size_t>((static_cast<std::uint64_t>(c.v) >> shift) & 0xffffu); };
+      std::fill(count.begin(), count.end(), 0u);
+      for (const auto& c : corners) ++count[digit(c)];
+      std::uint32_t at = 0;
+      for (auto& x : count) {
+        const std::uint32_t here = x;
+        x = at;
+        at += here;
+      }
+      for (const auto& c : corners) tmp[count[digit(c)]++] = c;
+      corners.swap(tmp);
+    }
+  } else {
+    std::sort(corners.begin(), corners.end());
+  }
   UnionFind uf(n);
   for (std::size_t i = 0; i < corners.size();) {
     std::size_t j = i + 1;
