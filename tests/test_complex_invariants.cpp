@@ -71,6 +71,18 @@ std::vector<ComplexInvariants> plain(const std::vector<GroupedCell<K>>& cells, s
   return out;
 }
 
+// The same cells with 32-bit vertex ids.
+template <int K>
+std::vector<GroupedCell<K, std::int32_t>> narrow_ids(const std::vector<GroupedCell<K>>& cells) {
+  std::vector<GroupedCell<K, std::int32_t>> out;
+  for (const auto& c : cells) {
+    GroupedCell<K, std::int32_t> n{c.group, {}};
+    for (int k = 0; k < K; ++k) n.v[static_cast<std::size_t>(k)] = static_cast<std::int32_t>(c.v[static_cast<std::size_t>(k)]);
+    out.push_back(n);
+  }
+  return out;
+}
+
 template <int K>
 void random_complexes(std::uint32_t seed, int trials) {
   std::mt19937 rng(seed);
@@ -95,13 +107,7 @@ void random_complexes(std::uint32_t seed, int trials) {
     for (const auto& w : want) several += w.components() > 1;
     ASSERT_EQ(complex_invariants<K>(cells, ng), want) << "K " << K << " trial " << t;
     // 32-bit ids give the same.
-    std::vector<GroupedCell<K, std::int32_t>> narrow;
-    for (const auto& c : cells) {
-      GroupedCell<K, std::int32_t> n{c.group, {}};
-      for (int k = 0; k < K; ++k) n.v[static_cast<std::size_t>(k)] = static_cast<std::int32_t>(c.v[static_cast<std::size_t>(k)]);
-      narrow.push_back(n);
-    }
-    ASSERT_EQ((complex_invariants<K, std::int32_t>(narrow, ng)), want) << "K " << K << " trial " << t;
+    ASSERT_EQ((complex_invariants<K, std::int32_t>(narrow_ids<K>(cells), ng)), want) << "K " << K << " trial " << t;
   }
   EXPECT_GT(repeated, trials / 4);
   EXPECT_GT(degenerate, 10);
@@ -125,13 +131,7 @@ void large_complexes(std::uint32_t seed) {
     const auto want = plain<K>(cells, ng);
     ASSERT_EQ(complex_invariants<K>(cells, ng), want) << "K " << K << " spread " << spread;
     if (spread < (std::int64_t(1) << 31)) {
-      std::vector<GroupedCell<K, std::int32_t>> narrow;
-      for (const auto& c : cells) {
-        GroupedCell<K, std::int32_t> n{c.group, {}};
-        for (int k = 0; k < K; ++k) n.v[static_cast<std::size_t>(k)] = static_cast<std::int32_t>(c.v[static_cast<std::size_t>(k)]);
-        narrow.push_back(n);
-      }
-      ASSERT_EQ((complex_invariants<K, std::int32_t>(narrow, ng)), want) << "K " << K << " spread " << spread;
+      ASSERT_EQ((complex_invariants<K, std::int32_t>(narrow_ids<K>(cells), ng)), want) << "K " << K << " spread " << spread;
     }
     int multi = 0;
     for (const auto& w : want) multi += w.components() > 1;
