@@ -20,6 +20,7 @@
 #pragma once
 #include <algorithm>
 #include <array>
+#include <cassert>
 #include <cstdint>
 #include <string>
 #include <vector>
@@ -56,12 +57,6 @@ struct FaceInfo {
   int runs = 1;
 };
 
-// The face table: from the perimeter pattern of a minimal face (which sides
-// have a midpoint vertex, and the pair type over each piece) the fan partition
-// it gets. The spokes of the fan to the perimeter vertices where the type
-// changes are the intersection edges; the partition is valid unless a type
-// owns two separate arcs of the perimeter (the saddle), which no fan from the
-// centre can represent: then the face is refined.
 // Up to 8 entries stored inline, one per perimeter vertex of a face (4
 // corners, 4 side midpoints): a face's fan is built for every face of every
 // analysed leaf, and growing vectors for it was most of face_fan's cost.
@@ -69,7 +64,10 @@ template <class T>
 struct PerimeterArray {
   std::array<T, 8> v{};
   std::uint8_t n = 0;
-  void push_back(const T& x) { v[n++] = x; }
+  void push_back(const T& x) {
+    assert(n < 8);
+    v[n++] = x;
+  }
   std::size_t size() const { return n; }
   bool empty() const { return n == 0; }
   const T& operator[](std::size_t k) const { return v[k]; }
@@ -81,6 +79,12 @@ struct PerimeterArray {
   bool operator==(const PerimeterArray& o) const { return n == o.n && std::equal(begin(), end(), o.begin()); }
 };
 
+// The face table: from the perimeter pattern of a minimal face (which sides
+// have a midpoint vertex, and the pair type over each piece) the fan partition
+// it gets. The spokes of the fan to the perimeter vertices where the type
+// changes are the intersection edges; the partition is valid unless a type
+// owns two separate arcs of the perimeter (the saddle), which no fan from the
+// centre can represent: then the face is refined.
 struct FacePartition {
   bool ok = true;
   int runs = 1;                         // cyclic runs of the perimeter types

@@ -300,7 +300,7 @@ Refined refine(const IsoGrid<3>& grid, const RefineOptions& opt) {
     // The surface reads the analysis's faces, not its edges. After a
     // fidelity round that split few leaves this round is likely the last:
     // the edges (about 40 % of the analysis) are freed before the surface is
-    // built, which was the refinement's peak (aal: 569 -> 500 MB). Should
+    // built, which was the refinement's peak (aal: 569 -> 515 MB). Should
     // fidelity split after all, the next round analyses in full instead of
     // updating (the same analysis: tested).
     if (last_fidelity_splits >= 0 &&
