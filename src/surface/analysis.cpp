@@ -41,10 +41,8 @@ bool uniform(const std::vector<LabelSet>& ls, std::int64_t leaf) {
 Label uniform_label(const std::vector<LabelSet>& ls, std::int64_t leaf, Label bg) {
   return leaf < 0 ? bg : ls[static_cast<std::size_t>(leaf)].a;
 }
-// An unordered label pair as one key: (smaller, larger), ordered as the pairs are.
-std::uint32_t pair_key(Label x, Label y) {
-  return static_cast<std::uint32_t>(std::min(x, y)) << 16 | std::max(x, y);
-}
+// An unordered label pair as one key: the pair type of (smaller, larger).
+PairType pair_key(Label x, Label y) { return make_pair_type(std::min(x, y), std::max(x, y)); }
 
 // ------------------------------------------------------------------ edges
 
@@ -299,7 +297,7 @@ bool leaf_conditions(const LinearTree<3>& t, std::size_t i, const RootedGrid<3>&
   // pair_key), in per-thread storage: a map of vectors was a dozen heap
   // allocations per leaf.
   thread_local std::vector<std::array<std::int64_t, 4>> all;
-  thread_local std::vector<std::pair<std::uint32_t, std::array<std::int64_t, 4>>> image_pairs;
+  thread_local std::vector<std::pair<PairType, std::array<std::int64_t, 4>>> image_pairs;
   all.clear();
   image_pairs.clear();
   for (int a = 0; a < 3; ++a) {
@@ -409,7 +407,7 @@ bool leaf_conditions(const LinearTree<3>& t, std::size_t i, const RootedGrid<3>&
   if (voxels_ok) *voxels_ok = 1;  // the conditions above hold for good
   // Interfaces per label pair: image voxel faces in the closed leaf against the
   // coarse triangles in it (the fan over the cycle and the face sectors).
-  thread_local std::vector<std::pair<std::uint32_t, std::array<std::int64_t, 3>>> coarse_pairs;
+  thread_local std::vector<std::pair<PairType, std::array<std::int64_t, 3>>> coarse_pairs;
   coarse_pairs.clear();
   auto pack = [](const Lattice<3>& p) {
     return static_cast<std::int64_t>(p[0]) | static_cast<std::int64_t>(p[1]) << 21 | static_cast<std::int64_t>(p[2]) << 42;
@@ -425,14 +423,17 @@ bool leaf_conditions(const LinearTree<3>& t, std::size_t i, const RootedGrid<3>&
   auto by_pair = [](const auto& x, const auto& y) { return x.first < y.first; };
   std::sort(image_pairs.begin(), image_pairs.end(), by_pair);
   std::sort(coarse_pairs.begin(), coarse_pairs.end(), by_pair);
-  // The same label pairs on both sides, each pair's cells numbered as its group.
+  // The same label pairs on both sides, each pair's cells numbered as its
+  // group. With one label pair its faces are all the image faces, one disk
+  // (the test above, now or in an earlier round): one component, χ = 1, not
+  // counted.
+  const bool several = image_pairs.front().first != image_pairs.back().first;
   std::vector<GroupedCell<4>> iq;
   std::vector<GroupedCell<3>> ct;
   std::int32_t gi = -1;
   std::size_t jc = 0;
-  bool several = false;
   for (std::size_t k = 0; k < image_pairs.size(); ++k) {
-    const std::uint32_t key = image_pairs[k].first;
+    const PairType key = image_pairs[k].first;
     if (k == 0 || key != image_pairs[k - 1].first) {
       ++gi;
       if (jc == coarse_pairs.size() || coarse_pairs[jc].first != key) {
@@ -441,21 +442,12 @@ bool leaf_conditions(const LinearTree<3>& t, std::size_t i, const RootedGrid<3>&
       }
       for (; jc < coarse_pairs.size() && coarse_pairs[jc].first == key; ++jc) ct.push_back({gi, coarse_pairs[jc].second});
     }
-    several |= key != image_pairs[0].first;
+    if (several) iq.push_back({gi, image_pairs[k].second});
   }
   ++gi;  // the number of pairs
   if (jc != coarse_pairs.size()) {
     ++local_topology;
     return false;
-  }
-  // One label pair: its faces are all the image faces, one disk (the test
-  // above, now or in an earlier round): one component, χ = 1.
-  if (several) {
-    std::int32_t g = -1;
-    for (std::size_t k = 0; k < image_pairs.size(); ++k) {
-      if (k == 0 || image_pairs[k].first != image_pairs[k - 1].first) ++g;
-      iq.push_back({g, image_pairs[k].second});
-    }
   }
   const auto ii = several ? detail::complex_invariants<4>(std::move(iq), gi)
                           : std::vector<ComplexInvariants>{ComplexInvariants{{1}}};
