@@ -29,7 +29,6 @@
 #include "decimate/link_conditions.hpp"
 #include "decimate/mesh_state.hpp"
 #include "decimate/quality_rule.hpp"
-#include "decimate/refusal_memo.hpp"
 #include "decimate/single_manifold.hpp"
 #include "decimate/strata.hpp"
 #include "fill/fill.hpp"
@@ -2132,37 +2131,14 @@ TEST(SingleManifold, LeafMembershipsAreTheLeavesWhoseClosedCubeHoldsTheVertex) {
 }
 
 // ===========================================================================
-// refusal_memo: RefusalMemo, and the driver skipping what it remembers
+// The driver: an edge queued twice and popped in a row is tried once
 
-TEST(RefusalMemo, RemembersTheLatestTargetsOfOneStarVersion) {
-  RefusalMemo m(3);
-  EXPECT_FALSE(m.refused(0, 1, 0));  // an empty row says nothing, whatever the version
-  EXPECT_FALSE(m.refused(0, 1, 1));
-  m.remember(0, 1, 7);
-  EXPECT_TRUE(m.refused(0, 1, 7));
-  EXPECT_FALSE(m.refused(0, 1, 8));  // a's star changed since
-  EXPECT_FALSE(m.refused(0, 2, 7));
-  EXPECT_FALSE(m.refused(1, 1, 7));  // rows are per vertex
-  m.remember(0, 2, 7);
-  EXPECT_TRUE(m.refused(0, 1, 7));
-  EXPECT_TRUE(m.refused(0, 2, 7));
-  m.remember(0, 3, 7);  // a full row drops its oldest target
-  EXPECT_FALSE(m.refused(0, 1, 7));
-  EXPECT_TRUE(m.refused(0, 2, 7));
-  EXPECT_TRUE(m.refused(0, 3, 7));
-  m.remember(0, 4, 9);  // a newer version forgets the older targets
-  EXPECT_TRUE(m.refused(0, 4, 9));
-  EXPECT_FALSE(m.refused(0, 2, 9));
-  EXPECT_FALSE(m.refused(0, 3, 7));
-  EXPECT_EQ(m.bytes(), 3 * sizeof(RefusalMemo::Row));
-}
-
-TEST(RefusalMemo, SkippingRememberedRefusalsChangesNoMeshAndSkipsOnlyRefusals) {
-  // The same fill decimated with and without the memo: the same mesh, and
-  // every attempt the memo saved is one that the other run made and refused
-  // by quality, edge length or stratum (the three rules that read only a's
-  // star). Remembering a rule that reads b's side too (links, fidelity)
-  // breaks the equalities.
+TEST(DecimationDriver, SkippingRepeatedEdgesChangesNoMesh) {
+  // The same fill decimated with and without skipping an edge popped right
+  // after itself: the same mesh and the same accepted collapses, with fewer
+  // attempts. Skipping anything but an exact repeat (another edge of the same
+  // length, or a repeat after an accepted collapse changed the stars) could
+  // change the mesh.
   std::mt19937 rng(11);
   std::vector<Image3> images;
   images.push_back(image_of(14, [](int x, int y, int z) {  // three slabs and a ball: junctions, an outer boundary
@@ -2183,24 +2159,23 @@ TEST(RefusalMemo, SkippingRememberedRefusalsChangesNoMeshAndSkipsOnlyRefusals) {
     o.max_edge = 2.5;  // the edge-length rule refuses too
     const decimate::Input in{&f->iso, &f->rf.rooted, &f->rf.tree, &f->rf.reference};
     const auto a = decimate::decimate(with, in, o);
-    o.remember_refusals = false;
+    o.skip_repeats = false;
     const auto b = decimate::decimate(without, in, o);
     EXPECT_EQ(with.points, without.points) << "image " << k;
     EXPECT_EQ(with.tets, without.tets) << "image " << k;
     EXPECT_EQ(with.labels, without.labels) << "image " << k;
-    EXPECT_GT(a.remembered_refusals, 0) << "image " << k << ": the memo was never used";
-    EXPECT_EQ(b.remembered_refusals, 0);
-    EXPECT_GT(b.rejected_edge_length, 0) << "image " << k;
-    EXPECT_GT(b.rejected_stratum, 0) << "image " << k;
-    EXPECT_EQ(a.accepted, b.accepted);
-    EXPECT_EQ(a.attempts + a.remembered_refusals, b.attempts) << "image " << k;
-    EXPECT_EQ(a.rejected_quality + a.rejected_edge_length + a.rejected_stratum + a.remembered_refusals,
-              b.rejected_quality + b.rejected_edge_length + b.rejected_stratum)
-        << "image " << k;
-    EXPECT_EQ(a.rejected_link, b.rejected_link);
-    EXPECT_EQ(a.rejected_manifold, b.rejected_manifold);
-    EXPECT_EQ(a.rejected_mesh_to_image, b.rejected_mesh_to_image);
-    EXPECT_EQ(a.rejected_image_to_mesh, b.rejected_image_to_mesh);
-    EXPECT_EQ(a.rejected_embedding, b.rejected_embedding);
+    EXPECT_GT(a.repeats_skipped, 0) << "image " << k << ": nothing was skipped";
+    EXPECT_EQ(b.repeats_skipped, 0);
+    EXPECT_EQ(a.accepted, b.accepted) << "image " << k;
+    EXPECT_LT(a.attempts, b.attempts) << "image " << k;
+    // Every refusal of the skipping run is one the other run made too.
+    EXPECT_LE(a.rejected_quality, b.rejected_quality);
+    EXPECT_LE(a.rejected_edge_length, b.rejected_edge_length);
+    EXPECT_LE(a.rejected_stratum, b.rejected_stratum);
+    EXPECT_LE(a.rejected_link, b.rejected_link);
+    EXPECT_LE(a.rejected_manifold, b.rejected_manifold);
+    EXPECT_LE(a.rejected_mesh_to_image, b.rejected_mesh_to_image);
+    EXPECT_LE(a.rejected_image_to_mesh, b.rejected_image_to_mesh);
+    EXPECT_LE(a.rejected_embedding, b.rejected_embedding);
   }
 }

@@ -64,7 +64,7 @@ struct MeshResultOf {
     int passes = 0;
     std::int64_t deferred = 0;  // attempts that reached outside their parallel block, retried later
     std::int64_t rejected_edge_length = 0;  // would have made an edge longer than max_edge
-    std::int64_t remembered_refusals = 0;   // attempts not made: refused before with the same star (quality, edge length, stratum)
+    std::int64_t repeats_skipped = 0;       // edges queued twice and popped in a row: tried once
   } decimation;
   std::vector<std::pair<std::int32_t, std::int64_t>> cells_per_material;
   std::vector<std::pair<std::string, double>> seconds;

@@ -33,7 +33,6 @@
 #include "decimate/link_conditions.hpp"
 #include "decimate/mesh_state.hpp"
 #include "decimate/quality_rule.hpp"
-#include "decimate/refusal_memo.hpp"
 #include "decimate/single_manifold.hpp"
 #include "decimate/strata.hpp"
 
@@ -58,7 +57,7 @@ struct Worker {
   std::vector<std::uint32_t> mark;  // per vertex, == epoch when seen (edges_of)
   std::uint32_t epoch = 0;
   std::array<std::int64_t, kOutcomes> count{};
-  std::int64_t skipped = 0;  // attempts not made: refused before with the same star (RefusalMemo)
+  std::int64_t repeats = 0;  // edges popped again right after themselves, not tried again
   std::array<std::uint64_t, kOutcomes> cycles{};
   // Cycles per step of the attempts that got that far (HORD_PROFILE).
   std::array<std::uint64_t, 12> step{};
@@ -87,7 +86,6 @@ struct Decimator {
   std::vector<std::uint64_t> changed;  // per vertex: when its star last changed (phase << 32 | step)
   std::vector<std::uint64_t> tried;    // per vertex: when its edges were last all tried
   std::vector<char> deferred;          // per vertex: an edge of it was deferred in the current phase
-  RefusalMemo refusals;                // per vertex: targets refused by quality, edge length or stratum at a star version
   Stats st;
   tbb::enumerable_thread_specific<Worker> workers;
 
@@ -113,7 +111,6 @@ struct Decimator {
     changed.assign(s.pts.size(), 1);  // > tried: every vertex starts as a candidate
     tried.assign(s.pts.size(), 0);
     deferred.assign(s.pts.size(), 0);
-    if (opt.remember_refusals) refusals = RefusalMemo(s.pts.size());
   }
 
   bool is_material(std::int32_t l) const { return l != kOutside && l != static_cast<std::int32_t>(opt.background); }
@@ -287,6 +284,13 @@ struct Decimator {
     for (auto v : verts) tried[static_cast<std::size_t>(v)] = start;
     std::sort(first.begin(), first.end());
     std::size_t next = 0;
+    // An edge pushed again while still queued comes out twice in a row: the
+    // second is skipped. Nothing changed in between (had the first been
+    // accepted, an end would be dead), and the rules are pure, so it would
+    // repeat the first's outcome. On aal 3.1 M such repeats had both ends
+    // alive; skipping them made the per-vertex memo of refusals redundant
+    // (it saved 5.6 M attempts, then 31 K).
+    Item prev{-1, -1, -1};
     while (next < first.size() || !heap.empty()) {
       Item e;
       if (!heap.empty() && (next == first.size() || heap.front() < first[next])) {
@@ -296,6 +300,11 @@ struct Decimator {
       } else {
         e = first[next++];
       }
+      if (opt.skip_repeats && e == prev) {
+        ++w.repeats;
+        continue;
+      }
+      prev = e;
       const auto [l2, x, y] = e;
       if (dead[static_cast<std::size_t>(x)] || dead[static_cast<std::size_t>(y)] || !is_edge(x, y)) continue;
       // The higher index moves first (deterministic), then the other; only vertices of the cube move.
@@ -304,13 +313,7 @@ struct Decimator {
       for (int k = 0; k < 2 && !ok; ++k) {
         if (k == 1) std::swap(from, to);
         if (!in_cube(from)) continue;
-        const std::uint64_t version = changed[static_cast<std::size_t>(from)];
-        if (opt.remember_refusals && refusals.refused(from, to, version)) {
-          ++w.skipped;
-          continue;
-        }
         const Outcome o = timed(w, from, to, r, start | ++step);
-        if (opt.remember_refusals && (o == kQuality || o == kEdgeLength || o == kStratum)) refusals.remember(from, to, version);
         if (o == kDeferred) deferred[static_cast<std::size_t>(from)] = 1;
         ok = o == kAccepted;
       }
@@ -409,8 +412,7 @@ struct Decimator {
     // Points: lattice and u-space positions, hint, failed entry, dead, changed, tried, deferred; tetrahedra: vertices, label, alive.
     const std::size_t point_bytes = s.pts.size() * (sizeof(L3) + sizeof(Vec<3>) + 4 + 4 + 1 + 8 + 8 + 1);
     const std::size_t tet_bytes = s.tets.size() * (sizeof(s.tets[0]) + 4 + 1);
-    st.bytes = static_cast<std::int64_t>(point_bytes + tet_bytes + s.inc.bytes() + fidelity.bytes() + leaves.bytes() + outer.bytes() +
-                                         refusals.bytes());
+    st.bytes = static_cast<std::int64_t>(point_bytes + tet_bytes + s.inc.bytes() + fidelity.bytes() + leaves.bytes() + outer.bytes());
     {
       static const char* outcome[] = {"accepted", "rejected_quality", "rejected_stratum", "rejected_link", "rejected_embedding",
                                       "rejected_mesh_to_image", "rejected_image_to_mesh", "rejected_manifold", "rejected_edge_length",
@@ -441,14 +443,13 @@ struct Decimator {
     st.rejected_manifold = total(kManifold);
     st.rejected_edge_length = total(kEdgeLength);
     st.deferred = total(kDeferred);
-    workers.combine_each([&](const Worker& x) { st.remembered_refusals += x.skipped; });
+    workers.combine_each([&](const Worker& x) { st.repeats_skipped += x.repeats; });
     if (std::getenv("HORD_PROFILE")) {
       auto mb = [](std::size_t b) { return static_cast<double>(b) / 1048576.0; };
-      std::fprintf(stderr, "  bytes: points %.0f tets %.0f incidence %.0f fidelity %.0f (%zu entries) leaves %.0f outer %.0f refusals %.0f MB\n",
+      std::fprintf(stderr, "  bytes: points %.0f tets %.0f incidence %.0f fidelity %.0f (%zu entries) leaves %.0f outer %.0f MB\n",
                    mb(point_bytes), mb(tet_bytes),
-                   mb(s.inc.bytes()), mb(fidelity.bytes()), fidelity.entries(), mb(leaves.bytes()), mb(outer.bytes()),
-                   mb(refusals.bytes()));
-      std::fprintf(stderr, "  remembered refusals: %lld attempts not made\n", static_cast<long long>(st.remembered_refusals));
+                   mb(s.inc.bytes()), mb(fidelity.bytes()), fidelity.entries(), mb(leaves.bytes()), mb(outer.bytes()));
+      std::fprintf(stderr, "  repeats skipped: %lld edges popped again right after themselves\n", static_cast<long long>(st.repeats_skipped));
       auto g = [](std::uint64_t c) { return static_cast<double>(c) * 1e-9; };
       std::fprintf(stderr, "  setup: fidelity %.2f leaves %.2f outer %.2f Gcycles; loop %.2f Gcycles\n", g(c1 - c0), g(c2 - c1),
                    g(c3 - c2), g(c4 - c3));

@@ -37,7 +37,7 @@ struct Options {
   bool single_manifold = true;    // the leaf-union condition (the paper's)
   std::int32_t block_voxels = 32; // edge of the parallel blocks (a power of two >= 8); the result depends on it, not on threads
   std::optional<double> max_edge; // iso voxels: no collapse creates a longer edge (--max-edge)
-  bool remember_refusals = true;  // skip collapses refused before with the same star (RefusalMemo; the same mesh either way)
+  bool skip_repeats = true;       // an edge popped twice in a row is tried once (the same mesh either way)
   std::function<void(double)> progress;
 };
 
@@ -45,7 +45,7 @@ struct Stats {
   std::int64_t attempts = 0, accepted = 0, deferred = 0;  // deferred: reached outside its block, tried again later
   std::int64_t rejected_stratum = 0, rejected_link = 0, rejected_quality = 0, rejected_mesh_to_image = 0,
                rejected_image_to_mesh = 0, rejected_manifold = 0, rejected_embedding = 0, rejected_edge_length = 0;
-  std::int64_t remembered_refusals = 0;  // attempts not made: refused by quality, edge length or stratum before, with the same star
+  std::int64_t repeats_skipped = 0;  // edges popped again right after themselves (queued twice), not tried again
   int passes = 0;
   // Where the time went (the cost model of docs/design.md): setup steps, the
   // collapse loop, and within it the attempts by outcome ("accepted",

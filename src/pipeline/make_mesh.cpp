@@ -131,7 +131,7 @@ Result<MeshResultOf<D>> mesh_once(const LabelImage<D>& image, const MeshOptions&
       const decimate::Stats ds = decimate_mesh(lt, iso, rf, dop);
       out.decimation = {ds.attempts, ds.accepted, ds.rejected_stratum, ds.rejected_link, ds.rejected_quality,
                         ds.rejected_mesh_to_image, ds.rejected_image_to_mesh, ds.rejected_manifold, ds.rejected_embedding, ds.passes,
-                        ds.deferred, ds.rejected_edge_length, ds.remembered_refusals};
+                        ds.deferred, ds.rejected_edge_length, ds.repeats_skipped};
       out.decimation_cost = {ds.seconds, ds.seconds_by_outcome, ds.seconds_by_step, ds.bytes};
       stage_done(out, "decimate", t);
     }
@@ -211,7 +211,7 @@ nlohmann::json to_json(const MeshResultOf<D>& r, const MeshOptions& o) {
   if (o.decimate) {
     const auto& d = r.decimation;
     j["decimation"] = {{"passes", d.passes}, {"attempts", d.attempts}, {"accepted", d.accepted}, {"deferred", d.deferred},
-                       {"remembered_refusals", d.remembered_refusals},
+                       {"repeats_skipped", d.repeats_skipped},
                        {"rejected", {{"stratum", d.rejected_stratum}, {"link", d.rejected_link}, {"quality", d.rejected_quality},
                                      {"mesh_to_image", d.rejected_mesh_to_image}, {"image_to_mesh", d.rejected_image_to_mesh},
                                      {"single_manifold", d.rejected_manifold}, {"embedding", d.rejected_embedding},
