@@ -17,91 +17,92 @@ void remove_ab(std::vector<std::int32_t>& v, std::int32_t a, std::int32_t b) {
   v.erase(std::remove_if(v.begin(), v.end(), [&](std::int32_t x) { return x == a || x == b; }), v.end());
 }
 
-constexpr std::uint32_t kOmegaId = 0xffffffffu;  // omega in edge keys (above every vertex)
-std::uint64_t ekey(std::uint32_t x, std::uint32_t y) {
-  return x < y ? (std::uint64_t(x) << 32) | y : (std::uint64_t(y) << 32) | x;
-}
 
 }  // namespace
 
 // Lk(a) ∩ Lk(b) = Lk(ab) in K* = K plus a vertex omega coned over the
 // boundary faces. Lk(ab) is always contained in both links, so it suffices to
 // count: the common vertices and edges must be exactly as many as Lk(ab)'s,
-// and the links may share no triangle. Lk(b)'s vertices are marked, its edges
-// and triangles sorted once; Lk(a) is scanned against them.
+// and the links may share no triangle. Lk(b) is read off b's star as it is:
+// its vertices are marked (and those on b's boundary, the ends of its edges
+// to omega, marked as such), its edges are b's faces, sorted by (x, y), and
+// its triangles b's tetrahedra. Lk(a) is scanned against them; its vertex
+// sets are counted through marks, never sorted.
 bool tet_link_ok(const State& s, const Star& a, const Star& b, LinkScratch& w) {
   const std::size_t n = s.pts.size();
   if (w.mark.size() != n) w.mark.assign(n, 0), w.epoch = 0;
-  if (++w.epoch == 0) std::fill(w.mark.begin(), w.mark.end(), 0), w.epoch = 1;
+  // A vertex of Lk(b) holds ep plus flags: on b's boundary, and seen in each
+  // of the three vertex sets counted below (all of them within Lk(b)).
+  enum : std::uint32_t { kBoundary = 1, kSeenAB = 2, kSeenCommon = 4, kSeenOmega = 8, kFlags = 16 };
+  if (w.epoch >= 0xffffffffu - 2 * kFlags) std::fill(w.mark.begin(), w.mark.end(), 0), w.epoch = 0;
+  w.epoch += kFlags;
   const std::uint32_t ep = w.epoch;
-  auto marked = [&](std::int32_t x) { return w.mark[static_cast<std::size_t>(x)] == ep; };
-  // Lk(b): vertices (marked), edges, triangles (faces opposite b, and boundary faces with omega).
-  w.eb.clear(), w.fbound.clear(), w.fb3.clear();
+  auto marked = [&](std::int32_t x) { return w.mark[static_cast<std::size_t>(x)] - ep < kFlags; };
+  auto on_b_boundary = [&](std::int32_t x) { return marked(x) && (w.mark[static_cast<std::size_t>(x)] & kBoundary); };
+  // True the first time a marked vertex is seen in set `flag`.
+  auto first = [&](std::int32_t x, std::uint32_t flag) {
+    auto& m = w.mark[static_cast<std::size_t>(x)];
+    if (m & flag) return false;
+    m |= flag;
+    return true;
+  };
+  // Lk(b): vertices (marked), boundary vertices (flagged).
   bool b_boundary = false;
-  for (auto t : b.tets) {
-    std::array<std::int32_t, 3> o{};
-    int k = 0;
+  for (auto t : b.tets)
     for (auto x : s.tets[static_cast<std::size_t>(t)])
-      if (x != b.v) o[static_cast<std::size_t>(k++)] = x, w.mark[static_cast<std::size_t>(x)] = ep;
-    std::sort(o.begin(), o.end());
-    w.fb3.push_back(o);
-  }
-  for (const auto& f : b.faces) {
-    w.eb.push_back(ekey(static_cast<std::uint32_t>(f.x), static_cast<std::uint32_t>(f.y)));
+      if (x != b.v) w.mark[static_cast<std::size_t>(x)] = ep;
+  for (const auto& f : b.faces)
     if (f.l1 == kOutside) {
       b_boundary = true;
-      w.eb.push_back(ekey(static_cast<std::uint32_t>(f.x), kOmegaId));
-      w.eb.push_back(ekey(static_cast<std::uint32_t>(f.y), kOmegaId));
-      w.fbound.push_back(ekey(static_cast<std::uint32_t>(f.x), static_cast<std::uint32_t>(f.y)));
+      w.mark[static_cast<std::size_t>(f.x)] |= kBoundary;
+      w.mark[static_cast<std::size_t>(f.y)] |= kBoundary;
     }
-  }
-  std::sort(w.eb.begin(), w.eb.end());
-  w.eb.erase(std::unique(w.eb.begin(), w.eb.end()), w.eb.end());
-  std::sort(w.fb3.begin(), w.fb3.end());
-  std::sort(w.fbound.begin(), w.fbound.end());
-  auto in_eb = [&](std::uint64_t k) { return std::binary_search(w.eb.begin(), w.eb.end(), k); };
+  // b's face (b, x, y), x < y, or null: Lk(b)'s edge (x, y).
+  auto b_face = [&](std::int32_t x, std::int32_t y) -> const Face* {
+    if (x > y) std::swap(x, y);
+    auto it = std::lower_bound(b.faces.begin(), b.faces.end(), std::make_pair(x, y),
+                               [](const Face& f, const std::pair<std::int32_t, std::int32_t>& k) {
+                                 return f.x < k.first || (f.x == k.first && f.y < k.second);
+                               });
+    return it != b.faces.end() && it->x == x && it->y == y ? &*it : nullptr;
+  };
   // Lk(ab): the edge opposite ab in each tetrahedron on ab (one each, all
   // distinct); (third, omega) for each boundary face on ab.
-  std::size_t ab_edges = 0, ab_thirds = 0;
+  std::size_t ab_edges = 0, ab_thirds = 0, ab_vertices = 0;
   bool ab_boundary = false, a_boundary = false;
-  w.lv.clear();
   for (auto t : a.tets) {
     if (!s.has(t, b.v)) continue;
     const auto o = off_edge(s.tets[static_cast<std::size_t>(t)], a.v, b.v);
-    w.lv.push_back(o[0]), w.lv.push_back(o[1]);
+    ab_vertices += first(o[0], kSeenAB);
+    ab_vertices += first(o[1], kSeenAB);
     ++ab_edges;
   }
   for (const auto& f : a.faces)
     if (f.l1 == kOutside) {
       a_boundary = true;
       if (f.x == b.v || f.y == b.v) {
-        w.lv.push_back(f.x == b.v ? f.y : f.x);
+        ab_vertices += first(f.x == b.v ? f.y : f.x, kSeenAB);
         ab_boundary = true;
         ++ab_thirds;
       }
     }
-  sort_unique(w.lv);
-  const std::size_t ab_vertices = w.lv.size() + (ab_boundary ? 1 : 0);
+  ab_vertices += ab_boundary ? 1 : 0;
   ab_edges += ab_thirds;
   // Common vertices of the links (a and b excluded), omega included.
-  w.cv.clear();
+  std::size_t common_vertices = (a_boundary && b_boundary) ? 1 : 0;
   for (auto t : a.tets)
     for (auto x : s.tets[static_cast<std::size_t>(t)])
-      if (x != a.v && x != b.v && marked(x)) w.cv.push_back(x);
-  sort_unique(w.cv);
-  if (w.cv.size() + ((a_boundary && b_boundary) ? 1 : 0) != ab_vertices) return false;
-  // Common edges (none through a or b).
+      if (x != a.v && x != b.v && marked(x)) common_vertices += first(x, kSeenCommon);
+  if (common_vertices != ab_vertices) return false;
+  // Common edges (none through a or b): (x, y) in both, and (x, omega) for
+  // each x on both boundaries.
   std::size_t common_edges = 0;
-  w.tmp.clear();  // vertices x with (x, omega) in Lk(a)
   for (const auto& f : a.faces) {
-    if (f.x != b.v && f.y != b.v && marked(f.x) && marked(f.y) &&
-        in_eb(ekey(static_cast<std::uint32_t>(f.x), static_cast<std::uint32_t>(f.y))))
-      ++common_edges;
-    if (f.l1 == kOutside) w.tmp.push_back(f.x), w.tmp.push_back(f.y);
+    if (f.x != b.v && f.y != b.v && marked(f.x) && marked(f.y) && b_face(f.x, f.y)) ++common_edges;
+    if (f.l1 == kOutside)
+      for (auto x : {f.x, f.y})
+        if (x != b.v && on_b_boundary(x) && first(x, kSeenOmega)) ++common_edges;
   }
-  sort_unique(w.tmp);
-  for (auto x : w.tmp)
-    if (x != b.v && in_eb(ekey(static_cast<std::uint32_t>(x), kOmegaId))) ++common_edges;
   if (common_edges != ab_edges) return false;
   // No common triangle: a face opposite a that is also opposite b, or a
   // boundary face (a, x, y) with (b, x, y) a boundary face too.
@@ -113,13 +114,14 @@ bool tet_link_ok(const State& s, const Star& a, const Star& b, LinkScratch& w) {
     for (auto x : s.tets[static_cast<std::size_t>(t)])
       if (x != a.v) o[static_cast<std::size_t>(k++)] = x, all &= marked(x);
     if (!all) continue;
-    std::sort(o.begin(), o.end());
-    if (std::binary_search(w.fb3.begin(), w.fb3.end(), o)) return false;
+    for (auto tb : b.tets)
+      if (s.has(tb, o[0]) && s.has(tb, o[1]) && s.has(tb, o[2])) return false;
   }
   for (const auto& f : a.faces)
-    if (f.l1 == kOutside && f.x != b.v && f.y != b.v &&
-        std::binary_search(w.fbound.begin(), w.fbound.end(), ekey(static_cast<std::uint32_t>(f.x), static_cast<std::uint32_t>(f.y))))
-      return false;
+    if (f.l1 == kOutside && f.x != b.v && f.y != b.v) {
+      const Face* g = b_face(f.x, f.y);
+      if (g && g->l1 == kOutside) return false;
+    }
   return true;
 }
 

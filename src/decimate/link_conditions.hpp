@@ -26,10 +26,8 @@ using Key3 = std::array<std::int32_t, 3>;
 inline Key2 k2(std::int32_t x, std::int32_t y) { return x < y ? Key2{x, y} : Key2{y, x}; }
 
 struct LinkScratch {
-  std::vector<std::uint32_t> mark;  // per vertex: == epoch when in the current star of b
+  std::vector<std::uint32_t> mark;  // per vertex: epoch plus flags when in the current link of b (tet_link_ok)
   std::uint32_t epoch = 0;
-  std::vector<std::uint64_t> eb, fbound;  // b's link edges, b's boundary faces (x << 32 | y)
-  std::vector<std::array<std::int32_t, 3>> fb3;  // faces opposite b (sorted triples)
   std::vector<std::int32_t> va, vb, lv, cv, tmp;
   std::vector<Key2> ea, le, ce;
   std::vector<Key2> sea, seb;
