@@ -51,8 +51,15 @@ struct Worker {
   std::vector<std::pair<std::int32_t, WitnessEntry>> updates;
   std::vector<std::int32_t> leaves, nb;
   // A block's queue of edges (length^2, lower end, higher end): the first
-  // push, sorted once, and a heap of the edges pushed after collapses.
-  using Item = std::tuple<std::int64_t, std::int32_t, std::int32_t>;
+  // push, sorted once, and a heap of the edges pushed after collapses. One
+  // 128-bit word per edge, ordered as the triple (all three are
+  // non-negative): two word compares where the tuple's three-way compare
+  // was a quarter of the driver's own time, in the heap's sift-down.
+  __extension__ typedef unsigned __int128 Item;
+  static Item item(std::int64_t len2, std::int32_t lo, std::int32_t hi) {
+    return (static_cast<Item>(static_cast<std::uint64_t>(len2)) << 64) | (static_cast<Item>(static_cast<std::uint32_t>(lo)) << 32) |
+           static_cast<std::uint32_t>(hi);
+  }
   std::vector<Item> first, heap;
   std::vector<std::uint32_t> mark;  // per vertex, == epoch when seen (edges_of)
   std::uint32_t epoch = 0;
@@ -269,7 +276,7 @@ struct Decimator {
             (in_cube(x) && (changed[static_cast<std::size_t>(v)] > tried[static_cast<std::size_t>(x)] ||
                             changed[static_cast<std::size_t>(x)] > tried[static_cast<std::size_t>(x)])))
         {
-          const Item e{len2(v, x), std::min(v, x), std::max(v, x)};
+          const Item e = Worker::item(len2(v, x), std::min(v, x), std::max(v, x));
           if (all) {
             first.push_back(e);
           } else {
@@ -290,7 +297,7 @@ struct Decimator {
     // repeat the first's outcome. On aal 3.1 M such repeats had both ends
     // alive; skipping them made the per-vertex memo of refusals redundant
     // (it saved 5.6 M attempts, then 31 K).
-    Item prev{-1, -1, -1};
+    Item prev = ~Item(0);
     while (next < first.size() || !heap.empty()) {
       Item e;
       if (!heap.empty() && (next == first.size() || heap.front() < first[next])) {
@@ -305,7 +312,8 @@ struct Decimator {
         continue;
       }
       prev = e;
-      const auto [l2, x, y] = e;
+      const auto x = static_cast<std::int32_t>(static_cast<std::uint32_t>(e >> 32));
+      const auto y = static_cast<std::int32_t>(static_cast<std::uint32_t>(e));
       if (dead[static_cast<std::size_t>(x)] || dead[static_cast<std::size_t>(y)] || !is_edge(x, y)) continue;
       // The higher index moves first (deterministic), then the other; only vertices of the cube move.
       std::int32_t from = y, to = x;
