@@ -13,10 +13,16 @@ void intersect(const std::vector<T>& a, const std::vector<T>& b, std::vector<T>&
   std::set_intersection(a.begin(), a.end(), b.begin(), b.end(), std::back_inserter(out));
 }
 
-void remove_ab(std::vector<std::int32_t>& v, std::int32_t a, std::int32_t b) {
-  v.erase(std::remove_if(v.begin(), v.end(), [&](std::int32_t x) { return x == a || x == b; }), v.end());
+// A fresh range [epoch, epoch + kEpochSpan) of mark values above every
+// earlier call's (one span for every caller: a shorter step after a longer
+// range would let stale marks read as fresh); the marks are reset before the
+// counter could wrap.
+constexpr std::uint32_t kEpochSpan = 32;
+std::uint32_t next_epoch(LinkScratch& w) {
+  if (w.epoch > 0xffffffffu - 2 * kEpochSpan) std::fill(w.mark.begin(), w.mark.end(), 0), w.epoch = 0;
+  w.epoch += kEpochSpan;
+  return w.epoch;
 }
-
 
 }  // namespace
 
@@ -34,9 +40,7 @@ bool tet_link_ok(const State& s, const Star& a, const Star& b, LinkScratch& w) {
   // A vertex of Lk(b) holds ep plus flags: on b's boundary, and seen in each
   // of the three vertex sets counted below (all of them within Lk(b)).
   enum : std::uint32_t { kBoundary = 1, kSeenAB = 2, kSeenCommon = 4, kSeenOmega = 8, kFlags = 16 };
-  if (w.epoch >= 0xffffffffu - 2 * kFlags) std::fill(w.mark.begin(), w.mark.end(), 0), w.epoch = 0;
-  w.epoch += kFlags;
-  const std::uint32_t ep = w.epoch;
+  const std::uint32_t ep = next_epoch(w);
   auto marked = [&](std::int32_t x) { return w.mark[static_cast<std::size_t>(x)] - ep < kFlags; };
   auto on_b_boundary = [&](std::int32_t x) { return marked(x) && (w.mark[static_cast<std::size_t>(x)] & kBoundary); };
   // True the first time a marked vertex is seen in set `flag`.
@@ -125,50 +129,64 @@ bool tet_link_ok(const State& s, const Star& a, const Star& b, LinkScratch& w) {
   return true;
 }
 
-namespace {
-// Link of v in S* (S: the faces selected by `in`, omega coned over S's boundary edges).
-void surface_link(const Star& st, const std::function<bool(const Face&)>& in, std::vector<std::int32_t>& lv,
-                  std::vector<Key2>& le, std::vector<std::int32_t>& ends) {
-  lv.clear(), le.clear(), ends.clear();
-  for (const auto& f : st.faces)
-    if (in(f)) {
-      ends.push_back(f.x);
-      ends.push_back(f.y);
-      le.push_back(k2(f.x, f.y));
-    }
-  std::sort(ends.begin(), ends.end());
-  // Edge (v, x) of S with one S triangle is on S's boundary.
-  for (std::size_t i = 0; i < ends.size();) {
-    std::size_t j = i + 1;
-    while (j < ends.size() && ends[j] == ends[i]) ++j;
-    lv.push_back(ends[i]);
-    if (j - i == 1) {
-      lv.push_back(kOmega);
-      le.push_back(k2(ends[i], kOmega));
-    }
-    i = j;
-  }
-  sort_unique(lv);
-  sort_unique(le);
-}
-}  // namespace
-
+// The link condition in S* (S: the faces selected by `in`, omega coned over
+// S's boundary edges). Lk_S(v): the ends of v's S triangles, the edges
+// opposite v, and (x, omega) with omega for each edge (v, x) in one S
+// triangle only (on S's boundary). Lk(ab) (the thirds of the S triangles on
+// ab, omega if there is one) lies in both links, so the vertex condition is a
+// count; the links may share no edge off a and b. Counted on the marks: per
+// vertex how often it ends an S triangle around b and around a (0, 1, 2 or
+// more), nothing sorted but the selection of b's S triangles (b's faces are).
 bool surface_link_ok(const Star& a, const Star& b, const std::function<bool(const Face&)>& in, LinkScratch& w) {
-  surface_link(a, in, w.va, w.ea, w.tmp);
-  surface_link(b, in, w.vb, w.seb, w.tmp);
-  // Lk(ab) in S*: third vertices of S triangles through ab, omega if ab is on S's boundary.
-  w.lv.clear();
-  int n = 0;
+  auto& fa = w.ea;   // a's S triangles (a, x, y) as (x, y)
+  auto& fb = w.seb;  // b's, in the order of b's faces: sorted
+  fa.clear(), fb.clear();
+  std::int32_t top = std::max(a.v, b.v);
   for (const auto& f : a.faces)
-    if (in(f) && (f.x == b.v || f.y == b.v)) w.lv.push_back(f.x == b.v ? f.y : f.x), ++n;
-  if (n == 1) w.lv.push_back(kOmega);
-  sort_unique(w.lv);
-  intersect(w.va, w.vb, w.cv);
-  remove_ab(w.cv, a.v, b.v);
-  if (w.cv != w.lv) return false;
-  intersect(w.ea, w.seb, w.ce);
-  for (const auto& e : w.ce)
-    if (e.first != a.v && e.first != b.v && e.second != a.v && e.second != b.v) return false;
+    if (in(f)) fa.push_back({f.x, f.y}), top = std::max(top, f.y);
+  for (const auto& f : b.faces)
+    if (in(f)) fb.push_back({f.x, f.y}), top = std::max(top, f.y);
+  if (w.mark.size() <= static_cast<std::size_t>(top)) w.mark.resize(static_cast<std::size_t>(top) + 1, 0);
+  // A mark is ep plus flags in [0, 32): bits 0-1 the count around b, bits
+  // 2-3 around a (both saturating at 2), bit 4 seen in the last pass.
+  enum : std::uint32_t { kA = 4, kSeen = 16, kSpan = kEpochSpan };
+  const std::uint32_t ep = next_epoch(w);
+  auto flags = [&](std::int32_t v) -> std::uint32_t {
+    const std::uint32_t f = w.mark[static_cast<std::size_t>(v)] - ep;
+    return f < kSpan ? f : 0;
+  };
+  auto set = [&](std::int32_t v, std::uint32_t f) { w.mark[static_cast<std::size_t>(v)] = ep + f; };
+  bool omega_b = false, omega_a = false;
+  for (const auto& [x, y] : fb)
+    for (auto v : {x, y})
+      if (const std::uint32_t f = flags(v); (f & 3u) < 2) set(v, f + 1);
+  for (const auto& [x, y] : fb)
+    for (auto v : {x, y}) omega_b |= (flags(v) & 3u) == 1;
+  std::size_t n = 0;  // S triangles on ab
+  for (const auto& [x, y] : fa) {
+    n += x == b.v || y == b.v;
+    for (auto v : {x, y})
+      if (const std::uint32_t f = flags(v); ((f >> 2) & 3u) < 2) set(v, f + kA);
+  }
+  // Common vertices off a and b (omega counted apart), and common edges
+  // (x, omega): x ends one S triangle around a and one around b.
+  std::size_t common = 0;
+  for (const auto& [x, y] : fa)
+    for (auto v : {x, y}) {
+      const std::uint32_t f = flags(v);
+      if (f & kSeen) continue;
+      set(v, f | kSeen);
+      const std::uint32_t ca = (f >> 2) & 3u, cb = f & 3u;
+      omega_a |= ca == 1;
+      if (v == a.v || v == b.v) continue;
+      if (cb >= 1) ++common;
+      if (ca == 1 && cb == 1) return false;
+    }
+  const std::size_t ab_vertices = n + (n == 1 ? 1 : 0);
+  if (common + (omega_a && omega_b ? 1 : 0) != ab_vertices) return false;
+  // Common edges (x, y) off a and b: an S triangle (a, x, y) and (b, x, y).
+  for (const auto& e : fa)
+    if (e.first != b.v && e.second != b.v && std::binary_search(fb.begin(), fb.end(), e)) return false;
   return true;
 }
 
