@@ -138,8 +138,8 @@ bool tet_link_ok(const State& s, const Star& a, const Star& b, LinkScratch& w) {
 // vertex how often it ends an S triangle around b and around a (0, 1, 2 or
 // more), nothing sorted but the selection of b's S triangles (b's faces are).
 bool surface_link_ok(const Star& a, const Star& b, const std::function<bool(const Face&)>& in, LinkScratch& w) {
-  auto& fa = w.ea;   // a's S triangles (a, x, y) as (x, y)
-  auto& fb = w.seb;  // b's, in the order of b's faces: sorted
+  auto& fa = w.fa;  // a's S triangles (a, x, y) as (x, y)
+  auto& fb = w.fb;  // b's, in the order of b's faces: sorted
   fa.clear(), fb.clear();
   std::int32_t top = std::max(a.v, b.v);
   for (const auto& f : a.faces)

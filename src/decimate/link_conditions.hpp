@@ -26,14 +26,10 @@ using Key3 = std::array<std::int32_t, 3>;
 inline Key2 k2(std::int32_t x, std::int32_t y) { return x < y ? Key2{x, y} : Key2{y, x}; }
 
 struct LinkScratch {
-  std::vector<std::uint32_t> mark;  // per vertex: epoch plus flags when in the current link of b (tet_link_ok)
+  std::vector<std::uint32_t> mark;  // per vertex: epoch plus flags (tet_link_ok, surface_link_ok)
   std::uint32_t epoch = 0;
-  std::vector<std::int32_t> va, vb, lv, cv, tmp;
-  std::vector<Key2> ea, le, ce;
-  std::vector<Key2> sea, seb;
-  std::vector<std::int32_t> ra, rb;
-  Star sa, sb;  // sub-stars (one material's tetrahedra)
-  FaceScratch faces;
+  std::vector<Key2> fa, fb;  // surface_link_ok: a's and b's S triangles, as their edges opposite a and b
+  Star sa, sb;               // region_link_ok: sub-stars (one material's tetrahedra)
 };
 
 bool tet_link_ok(const State& s, const Star& a, const Star& b, LinkScratch& scratch);
