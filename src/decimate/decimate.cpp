@@ -70,6 +70,10 @@ struct Worker {
   std::array<std::uint64_t, 12> step{};
   std::array<std::int64_t, 12> reached{};  // attempts that completed the step
   std::uint64_t t = 0;
+  // The driver's own cycles (HORD_PROFILE): whole blocks, their first push
+  // (and its sort, and how many edges), the pushes after accepted collapses
+  // (the rest: pops, edge checks, the timers).
+  std::uint64_t block_cycles = 0, first_cycles = 0, sort_cycles = 0, first_items = 0, push_cycles = 0;
   void lap(int k) {
     const std::uint64_t now = __rdtsc();
     step[static_cast<std::size_t>(k)] += now - t;
@@ -286,10 +290,15 @@ struct Decimator {
         }
       }
     };
+    const std::uint64_t b0 = __rdtsc();
     for (auto v : verts) deferred[static_cast<std::size_t>(v)] = 0;
     for (auto v : verts) push_edges(v, true);
     for (auto v : verts) tried[static_cast<std::size_t>(v)] = start;
+    const std::uint64_t b1 = __rdtsc();
     std::sort(first.begin(), first.end());
+    w.first_cycles += __rdtsc() - b0;
+    w.sort_cycles += __rdtsc() - b1;
+    w.first_items += first.size();
     std::size_t next = 0;
     // An edge pushed again while still queued comes out twice in a row: the
     // second is skipped. Nothing changed in between (had the first been
@@ -325,11 +334,16 @@ struct Decimator {
         if (o == kDeferred) deferred[static_cast<std::size_t>(from)] = 1;
         ok = o == kAccepted;
       }
-      if (ok) push_edges(to, false, true);
+      if (ok) {
+        const std::uint64_t q0 = __rdtsc();
+        push_edges(to, false, true);
+        w.push_cycles += __rdtsc() - q0;
+      }
     }
     // A vertex with a deferred edge stays a candidate for the next sweep.
     for (auto v : verts)
       if (deferred[static_cast<std::size_t>(v)]) tried[static_cast<std::size_t>(v)] = 0;
+    w.block_cycles += __rdtsc() - b0;
   }
 
   static double wall() { return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count(); }
@@ -461,6 +475,16 @@ struct Decimator {
       auto g = [](std::uint64_t c) { return static_cast<double>(c) * 1e-9; };
       std::fprintf(stderr, "  setup: fidelity %.2f leaves %.2f outer %.2f Gcycles; loop %.2f Gcycles\n", g(c1 - c0), g(c2 - c1),
                    g(c3 - c2), g(c4 - c3));
+      std::uint64_t blocks = 0, firsts = 0, sorts = 0, items = 0, pushes = 0, attempts = 0;
+      workers.combine_each([&](const Worker& x) {
+        blocks += x.block_cycles, firsts += x.first_cycles, sorts += x.sort_cycles, items += x.first_items, pushes += x.push_cycles;
+        for (auto c : x.cycles) attempts += c;
+      });
+      std::fprintf(stderr,
+                   "  blocks %.2f thread Gcycles: first push %.2f (%llu edges, their sort %.2f), attempts %.2f, pushes after "
+                   "collapses %.2f, pops, edge checks and timers %.2f\n",
+                   g(blocks), g(firsts), static_cast<unsigned long long>(items), g(sorts), g(attempts), g(pushes),
+                   g(blocks) - g(firsts) - g(attempts) - g(pushes));
       static const char* names[] = {"accepted", "quality", "stratum", "link", "embedding", "h(M,I)", "h(I,M)", "manifold", "edge len", "deferred"};
       for (int k = 0; k < kOutcomes; ++k) {
         std::uint64_t cy = 0;

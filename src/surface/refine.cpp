@@ -269,7 +269,7 @@ Refined refine(const IsoGrid<3>& grid, const RefineOptions& opt) {
     acc.edges += r.edges, acc.faces += r.faces, acc.cycle += r.cycle;
     std::size_t n = 0;
     for (char c : split) n += c != 0;
-    if (std::getenv("HORD_DEBUG"))
+    if (std::getenv("HORD_DEBUG") || std::getenv("HORD_PROFILE"))
       fmt::print(stderr, "round {}: {} leaves, {} active, analysis {:.2f}s, topology splits {} (manifold {} local {} faces {} cycle {})\n",
                  rf.stats.rounds, rf.tree.size(), active.size(), now() - t, n, r.manifold, r.interface_disk, r.faces, r.cycle);
     if (n) {
@@ -291,6 +291,7 @@ Refined refine(const IsoGrid<3>& grid, const RefineOptions& opt) {
     analysed_tree = rf.tree;
     edges_released = false;
     t_analysis += now() - t;
+    if (std::getenv("HORD_PROFILE")) fmt::print(stderr, "round {}: full analysis {:.2f}s\n", rf.stats.rounds, now() - t);
     debug_memory("full analysis");
     if (rf.analysis.splits()) {
       rf.stats.topology_splits += static_cast<std::int64_t>(rf.analysis.splits());
@@ -321,7 +322,7 @@ Refined refine(const IsoGrid<3>& grid, const RefineOptions& opt) {
     for (char c : split) m += c != 0;
     if (fv.violations > 0 && m == 0) throw Failure(unreachable_bound_message(grid, opt.h_im, opt.h_mi, opt.world_unit));
     last_fidelity_splits = static_cast<std::int64_t>(m);
-    if (std::getenv("HORD_DEBUG"))
+    if (std::getenv("HORD_DEBUG") || std::getenv("HORD_PROFILE"))
       fmt::print(stderr, "round {}: fidelity splits {} ({:.2f}s; checked {} facets, {} pieces)\n", rf.stats.rounds, m, now() - t,
                  fidelity_memo.facets_checked, fidelity_memo.pieces_checked);
     if (!m) {
