@@ -189,8 +189,6 @@ void FidelityWitnesses::setup(const State& s, const std::vector<LabelledFace>& f
                               double h_im, double h_mi, Label background) {
   auto clock = [] { return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count(); };
   const double t_start = clock();
-  static std::atomic<std::uint64_t> setups{0};
-  generation_ = ++setups;
   ref_ = &ref;
   h_im_ = h_im, h_mi_ = h_mi;
   background_ = background;
@@ -288,34 +286,19 @@ void FidelityWitnesses::setup(const State& s, const std::vector<LabelledFace>& f
 }
 
 bool FidelityWitnesses::mesh_to_image_ok(const State& s, const std::vector<MovedTriangle>& moved) const {
-  // Triangles certified before stay certified (points never move, the
-  // reference is fixed): a per-thread direct-mapped cache of certified
-  // (triangle, material) pairs skips the engine when an attempt is repeated.
-  // Only successes are kept, so it never changes an answer.
-  struct Certified {
-    std::array<std::int32_t, 4> key{-1, -1, -1, -1};
-  };
-  constexpr std::size_t kCache = std::size_t(1) << 15;
-  thread_local std::vector<Certified> cache(kCache);
-  thread_local std::uint64_t owner = 0;  // the setup the cache belongs to (addresses are reused)
-  if (owner != generation_) std::fill(cache.begin(), cache.end(), Certified{}), owner = generation_;
+  // No memo of certified triangles: since an edge popped twice in a row is
+  // tried once, a moved triangle is almost never certified twice (aal: 1.2 K
+  // of 1.74 M; liver at H = 1: 3.1 K of 1.10 M), and the per-thread cache
+  // that remembered them (512 KB each) only took room in the caches.
   thread_local std::vector<std::pair<SimplexPiece<3>, int>> stack;
   const double limit = detail::certify_limit(h_mi_);
   for (const auto& [t, ls] : moved)
     for (auto l : ls) {
       if (!is_material(l)) continue;
-      const std::array<std::int32_t, 4> key{t.a, t.b, t.c, l};
-      const std::uint64_t h = (static_cast<std::uint64_t>(static_cast<std::uint32_t>(t.a)) * 0x9E3779B97F4A7C15ull) ^
-                              (static_cast<std::uint64_t>(static_cast<std::uint32_t>(t.b)) * 0xC2B2AE3D27D4EB4Full) ^
-                              (static_cast<std::uint64_t>(static_cast<std::uint32_t>(t.c)) * 0x165667B19E3779F9ull) ^
-                              static_cast<std::uint64_t>(static_cast<std::uint32_t>(l));
-      Certified& slot = cache[static_cast<std::size_t>(h >> 49)];
-      if (slot.key == key) continue;
       SimplexPiece<3> piece;
       piece.c = {s.u[static_cast<std::size_t>(t.a)], s.u[static_cast<std::size_t>(t.b)], s.u[static_cast<std::size_t>(t.c)]};
       auto it = image_.find(l);
       if (it == image_.end() || !detail::engine::certify_piece<3>(piece, it->second, limit, 1e-3, stack)) return false;
-      slot.key = key;
     }
   return true;
 }

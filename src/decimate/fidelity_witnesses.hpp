@@ -78,7 +78,6 @@ class FidelityWitnesses {
   void add_refs(std::int32_t id);
 
   const detail::FidelityReference<3>* ref_ = nullptr;
-  std::uint64_t generation_ = 0;  // unique per setup: keys the per-thread cache of mesh_to_image_ok
   double h_im_ = 1, h_mi_ = 1;
   Label background_ = 0;
   std::map<std::int32_t, detail::engine::FaceTargets<3>> image_;  // material -> its reference faces (M -> I)
