@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 #include <tbb/task_arena.h>
 
+#include <cmath>
 #include <random>
 
 #include "check/distance_engine.hpp"
@@ -311,6 +312,68 @@ TEST(CertifyPiece, DecidesLikeThePlainProcedure) {
   }
   EXPECT_GT(yes, 300);
   EXPECT_GT(no, 300);
+}
+
+// A hint (a face that certified a piece before) is tested before the search
+// at every piece of certify_piece: it must never change an answer, whatever
+// it holds (the last face found, a random face, one out of range), and what
+// it is set to must be a face. Voxel faces of a lumpy blob, random triangles
+// and rectangles near them, at bounds around their distances.
+TEST(CertifyPiece, AHintNeverChangesTheAnswer) {
+  const int n = 24;
+  auto inside = [&](int x, int y, int z) {
+    if (x < 0 || y < 0 || z < 0 || x >= n || y >= n || z >= n) return false;
+    const double dx = x - 11.5, dy = y - 11.5, dz = z - 11.5;
+    return dx * dx + dy * dy + dz * dz < 64 + 12 * std::sin(x * 0.9) * std::cos(y * 0.7) + ((x * 7 + y * 3 + z) % 5 == 0 ? 9 : 0);
+  };
+  std::vector<detail::ImageFace<3>> faces;
+  for (int z = 0; z <= n; ++z)
+    for (int y = 0; y <= n; ++y)
+      for (int x = 0; x <= n; ++x)
+        for (int a = 0; a < 3; ++a) {
+          int q[3] = {x, y, z};
+          --q[a];
+          const bool hi = inside(x, y, z), lo = inside(q[0], q[1], q[2]);
+          if (hi != lo) faces.push_back({static_cast<Label>(lo), static_cast<Label>(hi), a, {x, y, z}});
+        }
+  std::vector<std::int32_t> ids(faces.size());
+  for (std::size_t k = 0; k < ids.size(); ++k) ids[k] = static_cast<std::int32_t>(k);
+  detail::engine::FaceTargets<3> targets;
+  targets.build(faces, ids, {n, n, n}, {1.0, 1.0, 1.0});
+  ASSERT_GT(targets.size(), 1000u);
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<double> at(0, n), off(-3, 3), bound(0.6, 2.5);
+  std::uniform_int_distribution<int> pick(-5, static_cast<int>(targets.size()) + 5);
+  std::vector<std::pair<detail::engine::SimplexPiece<3>, int>> tstack;
+  std::vector<std::pair<detail::engine::BoxPiece<3>, int>> bstack;
+  int yes = 0, no = 0, hinted = 0;
+  std::int32_t last = -1, last_box = -1;
+  for (int k = 0; k < 3000; ++k) {
+    const double b = bound(rng);
+    // Near the surface: start from a face's centre.
+    const auto r0 = targets.rect_of(static_cast<std::size_t>(std::uniform_int_distribution<std::size_t>(0, targets.size() - 1)(rng)));
+    const P<3> o{0.5 * (r0.lo[0] + r0.hi[0]), 0.5 * (r0.lo[1] + r0.hi[1]), 0.5 * (r0.lo[2] + r0.hi[2])};
+    detail::engine::SimplexPiece<3> t;
+    for (auto& v : t.c) v = {o[0] + off(rng), o[1] + off(rng), o[2] + off(rng)};
+    const bool plain = detail::engine::certify_piece<3>(t, targets, b, 1e-3, tstack);
+    std::int32_t random_hint = pick(rng);
+    const std::int32_t before = last;
+    const bool with_last = detail::engine::certify_piece<3>(t, targets, b, 1e-3, tstack, &last);
+    const bool with_random = detail::engine::certify_piece<3>(t, targets, b, 1e-3, tstack, &random_hint);
+    ASSERT_EQ(with_last, plain) << k;
+    ASSERT_EQ(with_random, plain) << k;
+    ASSERT_TRUE(last == -1 || (last >= 0 && static_cast<std::size_t>(last) < targets.size())) << k;
+    ASSERT_TRUE(random_hint == -1 || (random_hint >= 0 && static_cast<std::size_t>(random_hint) < targets.size())) << k;
+    hinted += before >= 0 && before == last && plain;
+    (plain ? yes : no)++;
+    const double w = std::abs(off(rng)) + 0.2, h = std::abs(off(rng)) + 0.2;
+    const auto r = detail::engine::BoxPiece<3>::from(geom::BoxFace<3>{2, o[2], {o[0], o[1], o[2]}, {o[0] + w, o[1] + h, o[2]}});
+    const bool plain_box = detail::engine::certify_piece<3>(r, targets, b, 1e-3, bstack);
+    ASSERT_EQ(detail::engine::certify_piece<3>(r, targets, b, 1e-3, bstack, &last_box), plain_box) << k;
+  }
+  EXPECT_GT(yes, 500);
+  EXPECT_GT(no, 500);
+  EXPECT_GT(hinted, 0);  // the hint was used and kept
 }
 
 // violations over a subset (by index, as the refinement's incremental

@@ -142,9 +142,14 @@ struct FaceTargets {
     return bvh.nearest(q, d2, warm >= 0 ? d2(warm) : std::numeric_limits<double>::infinity(), warm);
   }
   template <class Near>
-  bool any_within(const P<D>& q, Near&& near) const {
-    return bvh.any_within(q, dist2_from(q), near);
+  bool any_within(const P<D>& q, Near&& near, std::int32_t* found = nullptr) const {
+    return bvh.any_within(q, dist2_from(q), near, found);
   }
+  // A face's box is the face, and the box distance the BVH prunes with is
+  // computed axis by axis as the face's: whenever one face passes a monotone
+  // test, any_within finds one too. So testing a remembered face first
+  // (certify_piece's hint) cannot change an answer.
+  static constexpr bool kBoxIsTarget = true;
 
   template <std::size_t N>
   double upper(const std::array<P<D>, N>& corners, std::int32_t id) const {
@@ -329,6 +334,7 @@ struct FacetTargets {
     return s3 * s4 <= 0;
   }
 
+  std::size_t size() const { return tri.size(); }
   auto dist2_from(const P<D>& q) const {
     return [this, &q](std::int32_t i) { return facet_dist2<D>(q, tri[static_cast<std::size_t>(i)]); };
   }
@@ -337,9 +343,13 @@ struct FacetTargets {
     return bvh.nearest(q, d2, warm >= 0 ? d2(warm) : std::numeric_limits<double>::infinity(), warm);
   }
   template <class Near>
-  bool any_within(const P<D>& q, Near&& near) const {
-    return bvh.any_within(q, dist2_from(q), near);
+  bool any_within(const P<D>& q, Near&& near, std::int32_t* found = nullptr) const {
+    return bvh.any_within(q, dist2_from(q), near, found);
   }
+  // A triangle's distance and its box's are computed differently: a
+  // remembered triangle could pass a test at the rounding edge where the
+  // search would not find it, so certify_piece takes no hint here.
+  static constexpr bool kBoxIsTarget = false;
 
   template <std::size_t N>
   double upper(const std::array<P<D>, N>& corners, std::int32_t id) const {
@@ -624,10 +634,17 @@ DirectedDistance directed(const std::vector<Piece>& sources, const Targets& targ
 // Is max over the piece of the distance to the targets certainly <= bound?
 // Refines the piece down to radius tol/2; a piece that cannot be certified by
 // then counts as violating.
+//
+// `hint` (optional, FaceTargets only): a target that certified a piece
+// before, tested first at every piece, and set to each target the search
+// finds. Neighbouring pieces are mostly certified by the same face, found
+// then without a search; the answer is the same (kBoxIsTarget).
 template <int D, class Piece, class Targets>
 bool certify_piece(const Piece& piece, const Targets& targets, double bound, double tol,
-                   std::vector<std::pair<Piece, int>>& stack) {
+                   std::vector<std::pair<Piece, int>>& stack, std::int32_t* hint = nullptr) {
   if (targets.bvh.nodes.empty()) return false;
+  if constexpr (!Targets::kBoxIsTarget) hint = nullptr;
+  if (hint && (*hint < 0 || static_cast<std::size_t>(*hint) >= targets.size())) *hint = -1;
   RecentNearest<D> recent;
   auto nearest = [&](const P<D>& q) { return recent(targets, q); };
   stack.clear();
@@ -640,7 +657,9 @@ bool certify_piece(const Piece& piece, const Targets& targets, double bound, dou
     // Certified by the centre's distance if any target is near enough: found
     // without searching for the nearest (which would certify too, by the
     // same test, since sqrt and + are monotone).
-    if (targets.any_within(m, [&](double x2) { return std::sqrt(x2) + rad <= bound; })) continue;
+    auto near = [&](double x2) { return std::sqrt(x2) + rad <= bound; };
+    if (hint && *hint >= 0 && near(targets.dist2_from(m)(*hint))) continue;
+    if (targets.any_within(m, near, hint)) continue;
     const auto [d2, id] = nearest(m);
     const double d = std::sqrt(d2);
     if (d > bound) return false;  // a point of the piece is certainly too far
@@ -690,8 +709,9 @@ std::vector<char> violations(const std::vector<Piece>& sources, const Targets& t
   if (n == 0) return bad;
   tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 64), [&](const auto& r) {
     std::vector<std::pair<Piece, int>> stack;
+    std::int32_t hint = -1;  // sources in order are mostly neighbours
     for (std::size_t i = r.begin(); i != r.end(); ++i)
-      bad[i] = !certify_piece<D>(sources[subset ? (*subset)[i] : i], targets, bound, tol, stack);
+      bad[i] = !certify_piece<D>(sources[subset ? (*subset)[i] : i], targets, bound, tol, stack, &hint);
   });
   return bad;
 }

@@ -291,6 +291,13 @@ bool FidelityWitnesses::mesh_to_image_ok(const State& s, const std::vector<Moved
   // of 1.74 M; liver at H = 1: 3.1 K of 1.10 M), and the per-thread cache
   // that remembered them (512 KB each) only took room in the caches.
   thread_local std::vector<std::pair<SimplexPiece<3>, int>> stack;
+  // Per material, the face that last certified a piece on this thread:
+  // tested first (consecutive attempts are mostly neighbours). It changes the
+  // cost, never the answer (certify_piece); a stale one is just a face.
+  struct Hint {
+    std::int32_t material = -1, face = -1;
+  };
+  thread_local std::array<Hint, 64> hints;
   const double limit = detail::certify_limit(h_mi_);
   for (const auto& [t, ls] : moved)
     for (auto l : ls) {
@@ -298,7 +305,10 @@ bool FidelityWitnesses::mesh_to_image_ok(const State& s, const std::vector<Moved
       SimplexPiece<3> piece;
       piece.c = {s.u[static_cast<std::size_t>(t.a)], s.u[static_cast<std::size_t>(t.b)], s.u[static_cast<std::size_t>(t.c)]};
       auto it = image_.find(l);
-      if (it == image_.end() || !detail::engine::certify_piece<3>(piece, it->second, limit, 1e-3, stack)) return false;
+      if (it == image_.end()) return false;
+      Hint& h = hints[static_cast<std::size_t>(l) % hints.size()];
+      if (h.material != l) h = {l, -1};
+      if (!detail::engine::certify_piece<3>(piece, it->second, limit, 1e-3, stack, &h.face)) return false;
     }
   return true;
 }

@@ -98,8 +98,9 @@ struct Bvh {
   // monotone (true at d2 implies true below it): a box is searched only if
   // near(its distance). Stops at the first such primitive: cheaper than
   // nearest() when the answer is yes.
+  // `found` (optional) gets that primitive.
   template <class F, class Near>
-  bool any_within(const P<D>& q, F&& dist2_to, Near&& near) const {
+  bool any_within(const P<D>& q, F&& dist2_to, Near&& near, std::int32_t* found = nullptr) const {
     if (nodes.empty()) return false;
     std::int32_t stack[128];
     int top = 0;
@@ -109,7 +110,10 @@ struct Bvh {
       const Node& nd = nodes[static_cast<std::size_t>(stack[--top])];
       if (nd.left < 0) {
         for (std::int32_t k = nd.begin; k < nd.end; ++k)
-          if (near(dist2_to(order[static_cast<std::size_t>(k)]))) return true;
+          if (near(dist2_to(order[static_cast<std::size_t>(k)]))) {
+            if (found) *found = order[static_cast<std::size_t>(k)];
+            return true;
+          }
         continue;
       }
       const Node& l = nodes[static_cast<std::size_t>(nd.left)];
