@@ -604,6 +604,15 @@ TEST(QualityRule, MovedTetsOkIgnoresHintsOutsideTheMovingTetrahedra) {
     std::int32_t hint = -1;
     EXPECT_FALSE(moved_tets_ok(*s, a, kIdB0, q, hint));
     EXPECT_EQ(hint, id_d);
+    // The driver's early test refuses on D without a's star, and
+    // moved_tets_ok told it was asked still finds the failure itself.
+    EXPECT_TRUE(remembered_tet_refuses(*s, kIdA, kIdB0, q, id_d));
+    for (std::int32_t h : {-1, id_e, id_f}) {
+      EXPECT_FALSE(remembered_tet_refuses(*s, kIdA, kIdB0, q, h)) << "hint " << h;
+      std::int32_t told = h;
+      EXPECT_FALSE(moved_tets_ok(*s, a, kIdB0, q, told, true)) << "hint " << h;
+      EXPECT_EQ(told, id_d);
+    }
   }
   s->alive[static_cast<std::size_t>(id_d)] = 0;
   Star a;
@@ -612,6 +621,10 @@ TEST(QualityRule, MovedTetsOkIgnoresHintsOutsideTheMovingTetrahedra) {
   for (std::int32_t h : {-1, id_d, id_e, id_f, tet_id(*s, {kIdB0, kIdA, ring_id(0), ring_id(1)})}) {
     std::int32_t hint = h;
     EXPECT_TRUE(moved_tets_ok(*s, a, kIdB0, q, hint)) << "hint " << h;
+    // None of them is a moving tetrahedron that fails: the early test refuses none.
+    EXPECT_FALSE(remembered_tet_refuses(*s, kIdA, kIdB0, q, h)) << "hint " << h;
+    hint = h;
+    EXPECT_TRUE(moved_tets_ok(*s, a, kIdB0, q, hint, true)) << "hint " << h;
   }
 }
 
@@ -998,6 +1011,46 @@ TEST(LinkConditions, TetAndSurfaceLinksAgreeWithBruteForceOnADecimatedMesh) {
   // more of them fail the link conditions.
   auto f = fill_image(blocky_random_image(), 1.0, true);
   expect_links_agree_with_brute_force(*f->s, 1000);
+}
+
+// The driver's early quality test (remembered_tet_refuses, before a's star
+// is built) against moved_tets_ok, on every edge of a filled and of a
+// decimated mesh, both directions, hints from a's star, b's star and
+// random ids: it refuses only what moved_tets_ok refuses, and moved_tets_ok
+// told the hint was asked answers as without a hint.
+TEST(QualityRule, TheEarlyTestRefusesOnlyWhatTheRuleRefuses) {
+  for (bool decimated : {false, true}) {
+    auto f = fill_image(blocky_random_image(), 1.0, decimated);
+    const State& s = *f->s;
+    const QualityRule q(15);
+    std::mt19937 rng(3);
+    std::uniform_int_distribution<std::int32_t> any(-1, static_cast<std::int32_t>(s.tets.size()) - 1);
+    int early = 0, refused = 0, accepted = 0;
+    for (const auto& [x, y] : all_edges(s))
+      for (int dir = 0; dir < 2; ++dir) {
+        const std::int32_t a = dir ? y : x, b = dir ? x : y;
+        const Star sa = star_of(s, a), sb = star_of(s, b);
+        std::int32_t none = -1;
+        const bool want = moved_tets_ok(s, sa, b, q, none);
+        (want ? accepted : refused)++;
+        std::vector<std::int32_t> hints{any(rng), any(rng)};
+        for (auto t : sa.tets) hints.push_back(t);
+        hints.push_back(sb.tets.empty() ? -1 : sb.tets[0]);
+        for (auto h : hints) {
+          const bool refuses = remembered_tet_refuses(s, a, b, q, h);
+          early += refuses;
+          if (refuses) {
+            EXPECT_FALSE(want) << a << "->" << b << " hint " << h;
+            continue;
+          }
+          std::int32_t told = h;
+          EXPECT_EQ(moved_tets_ok(s, sa, b, q, told, true), want) << a << "->" << b << " hint " << h;
+        }
+      }
+    EXPECT_GT(accepted, 100) << decimated;
+    EXPECT_GT(refused, 1000) << decimated;
+    EXPECT_GT(early, 1000) << decimated;
+  }
 }
 
 TEST(LinkConditions, BoundaryLinksAgreeWithTheirDefinitionOnADecimatedMesh) {

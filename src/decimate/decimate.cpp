@@ -138,9 +138,13 @@ struct Decimator {
   Outcome try_collapse(Worker& w, std::int32_t a, std::int32_t b, const Region& r, std::uint64_t stamp) {
     if (!r.contains(s.pts[static_cast<std::size_t>(b)])) return kDeferred;
     w.t = __rdtsc();
+    // Without an edge bound (whose refusals come first) the remembered
+    // tetrahedron is tested before a's star is built: most attempts end there.
+    const bool early = !edge_length.active();
+    if (early && remembered_tet_refuses(s, a, b, quality, hint[static_cast<std::size_t>(a)])) return kQuality;
     w.a.build_tets(s, a);
     if (!new_edges_ok(s, w.a, b, edge_length)) return kEdgeLength;
-    if (!moved_tets_ok(s, w.a, b, quality, hint[static_cast<std::size_t>(a)])) return kQuality;
+    if (!moved_tets_ok(s, w.a, b, quality, hint[static_cast<std::size_t>(a)], early)) return kQuality;
     w.lap(0);
     w.a.build_faces(s, w.faces);
     const Stratum sa = classify(s, w.a);

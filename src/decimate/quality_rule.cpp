@@ -77,10 +77,12 @@ bool moved_ok(const State& s, std::int32_t t, std::int32_t a, std::int32_t b, co
 }
 }  // namespace
 
-bool moved_tets_ok(const State& s, const Star& a, std::int32_t b, const QualityRule& q, std::int32_t& hint) {
-  if (hint >= 0 && s.alive[static_cast<std::size_t>(hint)] && s.has(hint, a.v) && !s.has(hint, b) &&
-      !moved_ok(s, hint, a.v, b, q))
-    return false;
+bool remembered_tet_refuses(const State& s, std::int32_t a, std::int32_t b, const QualityRule& q, std::int32_t hint) {
+  return hint >= 0 && s.alive[static_cast<std::size_t>(hint)] && s.has(hint, a) && !s.has(hint, b) && !moved_ok(s, hint, a, b, q);
+}
+
+bool moved_tets_ok(const State& s, const Star& a, std::int32_t b, const QualityRule& q, std::int32_t& hint, bool hint_tested) {
+  if (!hint_tested && remembered_tet_refuses(s, a.v, b, q, hint)) return false;
   for (auto t : a.tets) {
     if (t == hint || s.has(t, b)) continue;
     if (!moved_ok(s, t, a.v, b, q)) {

@@ -30,6 +30,16 @@ std::int64_t orient64(const std::array<L3, 4>& p);
 // tried first and is set to the one that failed: a vertex that failed once
 // usually fails on the same tetrahedron again. Throws Failure when a leaf is
 // too large for the 64-bit predicates.
-bool moved_tets_ok(const State& s, const Star& a, std::int32_t b, const QualityRule& q, std::int32_t& hint);
+// `hint_tested`: remembered_tet_refuses(s, a.v, b, q, hint) was asked and
+// said no, so the hint is not tried again.
+bool moved_tets_ok(const State& s, const Star& a, std::int32_t b, const QualityRule& q, std::int32_t& hint,
+                   bool hint_tested = false);
+
+// moved_tets_ok's first test, without a's star: true when `hint` is one of
+// a's tetrahedra that moves (alive, holding a, not b) and fails with a
+// replaced by b; moved_tets_ok then refuses too. The driver asks it before
+// building a's star: most attempts end here (aal: 6.6 M of 7.6 M are
+// refused by the quality rule, nearly all on the remembered tetrahedron).
+bool remembered_tet_refuses(const State& s, std::int32_t a, std::int32_t b, const QualityRule& q, std::int32_t hint);
 
 }  // namespace hord::decimate
