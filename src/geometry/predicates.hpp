@@ -17,10 +17,24 @@ __extension__ using i128 = __int128;  // GCC/Clang extension, exact 128-bit prod
 
 inline int sign(i128 x) { return (x > 0) - (x < 0); }
 
-// Sign of det[b-a, c-a] (positive: a, b, c counterclockwise).
-inline int orient2d(const I2& a, const I2& b, const I2& c) {
+// orient2d in 128 bits whatever the coordinates (below 2^40).
+inline int orient2d_wide(const I2& a, const I2& b, const I2& c) {
   const i128 d = i128(b[0] - a[0]) * (c[1] - a[1]) - i128(b[1] - a[1]) * (c[0] - a[0]);
   return sign(d);
+}
+
+// Sign of det[b-a, c-a] (positive: a, b, c counterclockwise). In 64 bits
+// when every difference is below 2^31 (products below 2^62), as on every
+// lattice hord meshes; else in 128.
+inline int orient2d(const I2& a, const I2& b, const I2& c) {
+  const std::int64_t ux = b[0] - a[0], uy = b[1] - a[1], vx = c[0] - a[0], vy = c[1] - a[1];
+  constexpr std::uint64_t kSmall = std::uint64_t(1) << 31;
+  auto small = [](std::int64_t x) { return static_cast<std::uint64_t>(x) + kSmall < 2 * kSmall; };  // |x| < 2^31
+  if (small(ux) && small(uy) && small(vx) && small(vy)) {
+    const std::int64_t d = ux * vy - uy * vx;
+    return (d > 0) - (d < 0);
+  }
+  return orient2d_wide(a, b, c);
 }
 
 // det[b-a, c-a, d-a] exactly (positive: d on the side of (b-a)x(c-a)).
@@ -30,7 +44,21 @@ inline i128 orient3d_value(const I3& a, const I3& b, const I3& c, const I3& d) {
   const i128 wx = d[0] - a[0], wy = d[1] - a[1], wz = d[2] - a[2];
   return ux * (vy * wz - vz * wy) - uy * (vx * wz - vz * wx) + uz * (vx * wy - vy * wx);
 }
-inline int orient3d(const I3& a, const I3& b, const I3& c, const I3& d) { return sign(orient3d_value(a, b, c, d)); }
+// Its sign. In 64 bits when every difference is below 2^20 (each term below
+// 2^61, the sum below 2^63), as on every lattice hord meshes (half voxels of
+// a root below 2^19 voxels); else in 128. The two agree: tests/test_predicates.cpp.
+inline int orient3d(const I3& a, const I3& b, const I3& c, const I3& d) {
+  const std::int64_t ux = b[0] - a[0], uy = b[1] - a[1], uz = b[2] - a[2];
+  const std::int64_t vx = c[0] - a[0], vy = c[1] - a[1], vz = c[2] - a[2];
+  const std::int64_t wx = d[0] - a[0], wy = d[1] - a[1], wz = d[2] - a[2];
+  constexpr std::uint64_t kSmall = std::uint64_t(1) << 20;
+  auto small = [](std::int64_t x) { return static_cast<std::uint64_t>(x) + kSmall < 2 * kSmall; };  // |x| < 2^20
+  if (small(ux) && small(uy) && small(uz) && small(vx) && small(vy) && small(vz) && small(wx) && small(wy) && small(wz)) {
+    const std::int64_t det = ux * (vy * wz - vz * wy) - uy * (vx * wz - vz * wx) + uz * (vx * wy - vy * wx);
+    return (det > 0) - (det < 0);
+  }
+  return sign(orient3d_value(a, b, c, d));
+}
 
 // Floating-point orientation with a forward error bound (Shewchuk's static
 // filter constant for orient3d, applied to the permanent). Returns +1/-1 when
