@@ -344,6 +344,24 @@ Tri FidelityWitnesses::image_to_mesh(const State& s, std::int32_t a, const Star&
     todo.push_back(id);
   }
   std::vector<TriKey> cand;
+  // The triangles of a material after the collapse around b: the moved ones
+  // and b's own (not through a), gathered once per material of the attempt
+  // (its entries share them; the order of candidates changes no answer).
+  thread_local std::vector<std::pair<std::int32_t, std::vector<TriKey>>> around;
+  std::size_t n_around = 0;
+  auto around_b = [&](std::int32_t material) -> const std::vector<TriKey>& {
+    for (std::size_t k = 0; k < n_around; ++k)
+      if (around[k].first == material) return around[k].second;
+    if (n_around == around.size()) around.emplace_back();
+    auto& [m, list] = around[n_around++];
+    m = material;
+    list.clear();
+    for (const auto& [t, ls] : moved)
+      if (ls[0] == material || ls[1] == material) list.push_back(t);
+    for (const auto& f : b.faces)
+      if (f.l0 != f.l1 && (f.l0 == material || f.l1 == material) && f.x != a && f.y != a) list.push_back(tri_key(b.v, f.x, f.y));
+    return list;
+  };
   auto recertify = [&](std::int32_t id, WitnessEntry& ne) {
     const WitnessEntry& e = entries_[static_cast<std::size_t>(id)];
     cand.clear();
@@ -351,10 +369,8 @@ Tri FidelityWitnesses::image_to_mesh(const State& s, std::int32_t a, const Star&
       const auto& w = e.w[static_cast<std::size_t>(k)];
       if (w.a != a && w.b != a && w.c != a) cand.push_back(w);
     }
-    for (const auto& [t, ls] : moved)
-      if (ls[0] == e.material || ls[1] == e.material) cand.push_back(t);
-    for (const auto& f : b.faces)
-      if (f.l0 != f.l1 && (f.l0 == e.material || f.l1 == e.material) && f.x != a && f.y != a) cand.push_back(tri_key(b.v, f.x, f.y));
+    const auto& shared = around_b(e.material);
+    cand.insert(cand.end(), shared.begin(), shared.end());
     ne = e;
     return certify_entry(s, e.face, cand, ne.w, ne.n);
   };
