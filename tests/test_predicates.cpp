@@ -54,7 +54,7 @@ TEST(Predicates, Orient3dAtTheFastPathLimit) {
 TEST(Predicates, Orient2dFastPathAgreesWith128Bits) {
   std::mt19937_64 rng(9);
   int zero = 0;
-  for (int scale : {1, 10, 30, 31, 32, 39}) {
+  for (int scale : {1, 10, 29, 30, 31, 32, 39}) {
     const std::int64_t r = std::int64_t(1) << scale;
     std::uniform_int_distribution<std::int64_t> at(-r, r - 1);
     for (int k = 0; k < 20000; ++k) {
@@ -67,6 +67,17 @@ TEST(Predicates, Orient2dFastPathAgreesWith128Bits) {
     }
   }
   EXPECT_GT(zero, 30000);
+}
+
+TEST(Predicates, Orient2dAtTheFastPathLimit) {
+  // Differences of -2^30 and 2^30 - 1 take the 64-bit path, 2^30 the 128-bit one.
+  for (std::int64_t e : {(std::int64_t(1) << 30) - 1, std::int64_t(1) << 30, (std::int64_t(1) << 30) + 1}) {
+    const I2 a{0, 0}, b{-e, e - 1}, c{e - 1, -e}, d{-e, -e}, f{e, e};
+    EXPECT_EQ(geom::orient2d(a, b, c), geom::orient2d_wide(a, b, c)) << e;
+    EXPECT_EQ(geom::orient2d(a, c, b), -geom::orient2d_wide(a, b, c)) << e;
+    EXPECT_EQ(geom::orient2d(a, b, c), 1) << e;  // e^2 - (e - 1)^2 = 2e - 1
+    EXPECT_EQ(geom::orient2d(a, d, f), 0) << e;  // collinear through a
+  }
 }
 
 }  // namespace

@@ -2,7 +2,8 @@
 //
 // Lattice points are integer coordinates (hord keeps mesh vertices on a lattice
 // of 1/2^k voxel); on them orientation is exact with 128-bit integers as long as
-// |coordinate| < 2^40 (differences < 2^41, products < 2^124).
+// |coordinate| < 2^40 (differences < 2^41, products < 2^124), and is computed
+// in 64 bits when the differences are small enough for that to be exact.
 #pragma once
 #include <array>
 #include <cmath>
@@ -24,12 +25,12 @@ inline int orient2d_wide(const I2& a, const I2& b, const I2& c) {
 }
 
 // Sign of det[b-a, c-a] (positive: a, b, c counterclockwise). In 64 bits
-// when every difference is below 2^31 (products below 2^62), as on every
-// lattice hord meshes; else in 128.
+// when every difference is at most 2^30 in magnitude (products at most 2^60),
+// as on every lattice hord meshes; else in 128.
 inline int orient2d(const I2& a, const I2& b, const I2& c) {
   const std::int64_t ux = b[0] - a[0], uy = b[1] - a[1], vx = c[0] - a[0], vy = c[1] - a[1];
-  constexpr std::uint64_t kSmall = std::uint64_t(1) << 31;
-  auto small = [](std::int64_t x) { return static_cast<std::uint64_t>(x) + kSmall < 2 * kSmall; };  // |x| < 2^31
+  constexpr std::uint64_t kSmall = std::uint64_t(1) << 30;
+  auto small = [](std::int64_t x) { return static_cast<std::uint64_t>(x) + kSmall < 2 * kSmall; };  // -2^30 <= x < 2^30
   if (small(ux) && small(uy) && small(vx) && small(vy)) {
     const std::int64_t d = ux * vy - uy * vx;
     return (d > 0) - (d < 0);
@@ -44,15 +45,16 @@ inline i128 orient3d_value(const I3& a, const I3& b, const I3& c, const I3& d) {
   const i128 wx = d[0] - a[0], wy = d[1] - a[1], wz = d[2] - a[2];
   return ux * (vy * wz - vz * wy) - uy * (vx * wz - vz * wx) + uz * (vx * wy - vy * wx);
 }
-// Its sign. In 64 bits when every difference is below 2^20 (each term below
-// 2^61, the sum below 2^63), as on every lattice hord meshes (half voxels of
-// a root below 2^19 voxels); else in 128. The two agree: tests/test_predicates.cpp.
+// Its sign. In 64 bits when every difference is at most 2^20 in magnitude
+// (each term at most 2^61, the sum below 2^63), as on every lattice hord
+// meshes (half voxels of a root below 2^19 voxels); else in 128. The two
+// agree: tests/test_predicates.cpp.
 inline int orient3d(const I3& a, const I3& b, const I3& c, const I3& d) {
   const std::int64_t ux = b[0] - a[0], uy = b[1] - a[1], uz = b[2] - a[2];
   const std::int64_t vx = c[0] - a[0], vy = c[1] - a[1], vz = c[2] - a[2];
   const std::int64_t wx = d[0] - a[0], wy = d[1] - a[1], wz = d[2] - a[2];
   constexpr std::uint64_t kSmall = std::uint64_t(1) << 20;
-  auto small = [](std::int64_t x) { return static_cast<std::uint64_t>(x) + kSmall < 2 * kSmall; };  // |x| < 2^20
+  auto small = [](std::int64_t x) { return static_cast<std::uint64_t>(x) + kSmall < 2 * kSmall; };  // -2^20 <= x < 2^20
   if (small(ux) && small(uy) && small(uz) && small(vx) && small(vy) && small(vz) && small(wx) && small(wy) && small(wz)) {
     const std::int64_t det = ux * (vy * wz - vz * wy) - uy * (vx * wz - vz * wx) + uz * (vx * wy - vy * wx);
     return (det > 0) - (det < 0);
