@@ -5,6 +5,7 @@
 // find nothing to split, on phantoms and on random images, at several bounds.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <random>
 
 #include "hord/iso_grid.hpp"
@@ -154,6 +155,46 @@ TEST(RefineAnalysis, VoxelFlagsFollowTheUnchangedLeaves) {
     kept += carried[i];
   }
   EXPECT_EQ(kept, 5);  // 8 leaves, two split, one without its flag
+}
+
+// Labels carried over a refinement are those the pyramid gives every leaf
+// of the refined tree: on a random image, after splits at random and the
+// balance they force, several times over.
+TEST(RefineAnalysis, CarriedLabelsAreThePyramids) {
+  std::mt19937 rng(4);
+  Image3 im;
+  im.dims = {19, 17, 23};
+  im.labels.resize(static_cast<std::size_t>(im.dims[0] * im.dims[1] * im.dims[2]));
+  std::uniform_int_distribution<int> pick(0, 3);
+  for (auto& l : im.labels) l = static_cast<Label>(pick(rng));
+  const IsoGrid<3> iso = make_iso_grid(im);
+  int root_level = 0;
+  const octree::RootedGrid<3> rooted = surface::place_root(iso, 0, 2.0, &root_level);
+  const octree::LabelPyramid<3> pyramid(rooted, root_level);
+  octree::LinearTree<3> tree = octree::make_root<3>(root_level);
+  std::vector<octree::LabelSet> ls{pyramid.query(tree.anchor(0), tree.levels[0])};
+  std::size_t kept_total = 0;
+  for (int round = 0; round < 5; ++round) {
+    std::vector<char> split(tree.size(), 0);
+    for (auto& c : split) c = round < 2 || std::uniform_int_distribution<int>(0, 3)(rng) == 0;
+    std::vector<char> fresh;
+    for (std::size_t i = 0; i < tree.size(); ++i) fresh.insert(fresh.end(), split[i] && tree.levels[i] > 0 ? 8 : 1, split[i] && tree.levels[i] > 0);
+    const octree::LinearTree<3> before = tree;
+    tree = octree::split_leaves(tree, split);
+    octree::balance_after_split(tree, fresh);
+    ls = surface::carry_labels(before, ls, tree, pyramid);
+    ASSERT_EQ(ls.size(), tree.size());
+    for (std::size_t i = 0; i < tree.size(); ++i) {
+      const octree::LabelSet want = pyramid.query(tree.anchor(i), tree.levels[i]);
+      ASSERT_EQ(ls[i].n, want.n) << round << " " << i;
+      ASSERT_EQ(ls[i].a, want.a) << round << " " << i;
+      ASSERT_EQ(ls[i].b, want.b) << round << " " << i;
+    }
+    const auto kept = octree::kept_leaves(before, tree);
+    kept_total += static_cast<std::size_t>(std::count_if(kept.begin(), kept.end(), [](std::int64_t x) { return x >= 0; }));
+  }
+  EXPECT_GT(tree.size(), 500u);
+  EXPECT_GT(kept_total, 200u);  // most of each round's labels were carried, not asked again
 }
 
 namespace {

@@ -749,6 +749,19 @@ std::vector<char> carry_voxel_flags(const LinearTree<3>& before, const std::vect
   return out;
 }
 
+std::vector<LabelSet> carry_labels(const LinearTree<3>& before, const std::vector<LabelSet>& labels, const LinearTree<3>& after,
+                                   const octree::LabelPyramid<3>& pyramid) {
+  std::vector<LabelSet> out(after.size());
+  std::vector<char> known(after.size(), 0);
+  const std::vector<std::int64_t> kept = octree::kept_leaves(before, after);
+  for (std::size_t j = 0; j < kept.size(); ++j)
+    if (kept[j] >= 0) out[static_cast<std::size_t>(kept[j])] = labels[j], known[static_cast<std::size_t>(kept[j])] = 1;
+  tbb::parallel_for(std::size_t(0), after.size(), [&](std::size_t i) {
+    if (!known[i]) out[i] = pyramid.query(after.anchor(i), after.levels[i]);
+  });
+  return out;
+}
+
 namespace {
 
 // The per-leaf face rows and the edge index, from an.faces and an.edges.

@@ -160,6 +160,13 @@ void analyse_leaves(const LinearTree<3>& tree, const RootedGrid<3>& grid, const 
 // same cube (anchor and level) is a leaf of both, else it gets 0.
 std::vector<char> carry_voxel_flags(const LinearTree<3>& before, const std::vector<char>& flags, const LinearTree<3>& after);
 
+// The labels of `after`'s leaves (a refinement of `before`, whose leaves'
+// labels are `labels`): a leaf that is the same cube in both keeps its
+// labels, the others are asked of the pyramid. The same as querying every
+// leaf (the refinement's rounds did, 300 K leaves a round on liver).
+std::vector<LabelSet> carry_labels(const LinearTree<3>& before, const std::vector<LabelSet>& labels, const LinearTree<3>& after,
+                                   const octree::LabelPyramid<3>& pyramid);
+
 // The surface sectors of leaf i: for each of its faces' minimal faces, the fan
 // triangles (face centre, v, w) in half-voxel lattice coordinates, with the
 // leaf's own label on each.

@@ -239,6 +239,7 @@ Refined refine(const IsoGrid<3>& grid, const RefineOptions& opt) {
   octree::LinearTree<3> analysed_tree;  // the tree of rf.analysis
   bool edges_released = false;          // rf.analysis has no edges: it cannot be updated
   std::int64_t last_fidelity_splits = -1;  // leaves the last fidelity round split (-1: none yet)
+  std::vector<LabelSet> ls = labels_of(rf.tree, pyramid);  // per leaf, carried over splits
   auto split_and_balance = [&](const std::vector<char>& split) {
     const double ts = now();
     const octree::LinearTree<3> before = rf.tree;
@@ -254,12 +255,12 @@ Refined refine(const IsoGrid<3>& grid, const RefineOptions& opt) {
     rf.stats.balance_splits += static_cast<std::int64_t>(octree::balance_after_split(rf.tree, fresh));
     active = active_from(rf.tree, fresh);
     voxels_ok = carry_voxel_flags(before, voxels_ok, rf.tree);
+    ls = carry_labels(before, ls, rf.tree, pyramid);
     t_split += now() - ts;
   };
   for (rf.stats.rounds = 1; rf.stats.rounds <= opt.max_rounds; ++rf.stats.rounds) {
     if (opt.progress) opt.progress("octree", std::min(0.95, rf.stats.rounds / 40.0));
     double t = now();
-    const auto ls = labels_of(rf.tree, pyramid);
     std::vector<char> split(rf.tree.size(), 0);
     SplitReasons r;
     analyse_leaves(rf.tree, rf.rooted, pyramid, ls, active, split, r, &voxels_ok);
