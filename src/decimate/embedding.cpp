@@ -313,11 +313,8 @@ bool no_fold(const State& s, std::int32_t a, std::int32_t b, const Star& sa) {
   // sector a b dies and the same holds of the merged one). The mesh turned
   // correctly before, so only edges at b and edges of a's outer faces change.
   auto outer_face_of_a = [&](std::int32_t x, std::int32_t y) {
-    const auto it = std::lower_bound(sa.faces.begin(), sa.faces.end(), std::pair{x, y},
-                                     [](const Face& f, const std::pair<std::int32_t, std::int32_t>& k) {
-                                       return f.x != k.first ? f.x < k.first : f.y < k.second;
-                                     });
-    return it == sa.faces.end() || it->x != x || it->y != y || it->l1 == kOutside;
+    const Face* f = find_face(sa, x, y);
+    return !f || f->l1 == kOutside;
   };
   thread_local std::vector<std::array<std::int32_t, 2>> pairs;
   thread_local std::vector<std::array<std::int32_t, 3>> seen;  // vertex, times as a sector's start, as its end

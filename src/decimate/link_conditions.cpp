@@ -61,15 +61,8 @@ bool tet_link_ok(const State& s, const Star& a, const Star& b, LinkScratch& w) {
       w.mark[static_cast<std::size_t>(f.x)] |= kBoundary;
       w.mark[static_cast<std::size_t>(f.y)] |= kBoundary;
     }
-  // b's face (b, x, y), x < y, or null: Lk(b)'s edge (x, y).
-  auto b_face = [&](std::int32_t x, std::int32_t y) -> const Face* {
-    if (x > y) std::swap(x, y);
-    auto it = std::lower_bound(b.faces.begin(), b.faces.end(), std::make_pair(x, y),
-                               [](const Face& f, const std::pair<std::int32_t, std::int32_t>& k) {
-                                 return f.x < k.first || (f.x == k.first && f.y < k.second);
-                               });
-    return it != b.faces.end() && it->x == x && it->y == y ? &*it : nullptr;
-  };
+  // b's face (b, x, y), or null: Lk(b)'s edge (x, y).
+  auto b_face = [&](std::int32_t x, std::int32_t y) { return find_face(b, x, y); };
   // Lk(ab): the edge opposite ab in each tetrahedron on ab (one each, all
   // distinct); (third, omega) for each boundary face on ab.
   std::size_t ab_edges = 0, ab_thirds = 0, ab_vertices = 0;

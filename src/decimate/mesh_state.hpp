@@ -155,6 +155,16 @@ struct Star {
   void build_faces(const State& s, FaceScratch& scratch) { faces_of(s, v, tets, faces, scratch); }
 };
 
+// The face (st.v, x, y) of a star (its faces are sorted by (x, y)), or null.
+inline const Face* find_face(const Star& st, std::int32_t x, std::int32_t y) {
+  if (x > y) std::swap(x, y);
+  const auto it = std::lower_bound(st.faces.begin(), st.faces.end(), std::pair{x, y},
+                                   [](const Face& f, const std::pair<std::int32_t, std::int32_t>& k) {
+                                     return f.x != k.first ? f.x < k.first : f.y < k.second;
+                                   });
+  return it != st.faces.end() && it->x == x && it->y == y ? &*it : nullptr;
+}
+
 // The half-edge collapse a -> b on the mesh (sa: a's star): a's tetrahedra
 // holding b die, the others take b for a. (The indexes over the mesh, e.g.
 // the outer boundary's, are updated by their owners before this.)
