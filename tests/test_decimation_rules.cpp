@@ -24,10 +24,12 @@
 #include <vector>
 
 #include "decimate/decimate.hpp"
+#include "hord/phantom.hpp"
 #include "decimate/embedding.hpp"
 #include "decimate/fidelity_witnesses.hpp"
 #include "decimate/link_conditions.hpp"
 #include "decimate/mesh_state.hpp"
+#include "decimate/quiet_blocks.hpp"
 #include "decimate/quality_rule.hpp"
 #include "decimate/single_manifold.hpp"
 #include "decimate/strata.hpp"
@@ -2231,4 +2233,97 @@ TEST(DecimationDriver, SkippingRepeatedEdgesChangesNoMesh) {
     EXPECT_LE(a.rejected_image_to_mesh, b.rejected_image_to_mesh);
     EXPECT_LE(a.rejected_embedding, b.rejected_embedding);
   }
+}
+
+// ===========================================================================
+// The driver: blocks where nothing changed are passed over
+
+TEST(QuietBlocks, AQuietBlockHasNoLaterChangeWithinReachAndNoLongEdge) {
+  // A 4x4x4 grid of buckets, every one tried at 100 and changed at 50.
+  const std::int32_t n = 4;
+  std::vector<decimate::BucketSummary> sm(64);
+  for (auto& b : sm) b.add(50, 100, 3);
+  auto at = [&](int x, int y, int z) -> decimate::BucketSummary& { return sm[static_cast<std::size_t>(x + n * (y + n * z))]; };
+  EXPECT_TRUE(decimate::block_is_quiet(sm, n, 1, 1, 1, 4));
+  EXPECT_TRUE(decimate::block_is_quiet(sm, n, 0, 0, 0, 3));  // at the grid's corner; an edge as long as the margin
+  EXPECT_FALSE(decimate::block_is_quiet(sm, n, 1, 1, 1, 2)) << "an edge longer than the margin defers its vertex";
+  // A change after the block's earliest try, in each of the 27 buckets around it.
+  for (int dz = -1; dz <= 1; ++dz)
+    for (int dy = -1; dy <= 1; ++dy)
+      for (int dx = -1; dx <= 1; ++dx) {
+        auto& b = at(2 + dx, 2 + dy, 2 + dz);
+        const auto keep = b;
+        b.add(101, 100, 0);
+        EXPECT_FALSE(decimate::block_is_quiet(sm, n, 2, 2, 2, 4)) << dx << " " << dy << " " << dz;
+        b = keep;
+      }
+  // Changes two buckets away are out of every region around (2, 2, 2)'s cube.
+  at(0, 0, 0).add(500, 500, 0);
+  EXPECT_TRUE(decimate::block_is_quiet(sm, n, 2, 2, 2, 4));
+  // A vertex of the block tried before the latest change around it.
+  at(1, 1, 1).add(0, 40, 0);
+  EXPECT_FALSE(decimate::block_is_quiet(sm, n, 1, 1, 1, 4));
+  EXPECT_TRUE(decimate::block_is_quiet(sm, n, 3, 3, 3, 4));
+  // Only a change later than the try counts (the driver pushes an edge when changed > tried).
+  decimate::BucketSummary eq;
+  eq.add(70, 70, 0);
+  EXPECT_TRUE(decimate::block_is_quiet({eq}, 1, 0, 0, 0, 1));
+}
+
+TEST(DecimationDriver, PassingOverQuietBlocksChangesNoMesh) {
+  // The same fill decimated with and without passing over quiet blocks, on
+  // small blocks (many sweeps, many interfaces): the same mesh, and the very
+  // same attempts (a quiet block would have tried nothing), with fewer blocks
+  // visited. Passing over a block that would have deferred a vertex (an edge
+  // longer than the margin), or one beside a change, could change the mesh.
+  std::vector<Image3> images;
+  for (const char* name : {"nested", "voronoi", "pinches", "linked_tori"}) {
+    auto im = make_phantom(name, 28);
+    ASSERT_TRUE(im.ok());
+    images.push_back(std::get<Image3>(im.value()));
+  }
+  images.push_back(blocky_random_image(5, 24, 3));
+  images.push_back(blocky_random_image(9, 20, 1));
+  // Two where blocks judged quiet at the start of a sweep were not, after an
+  // earlier phase of it collapsed edges beside them (found by a search).
+  images.push_back(blocky_random_image(1, 20, 3));
+  images.push_back(blocky_random_image(23, 24, 2));
+  std::int64_t quiet = 0;
+  for (std::size_t k = 0; k < images.size(); ++k) {
+    auto f = fill_image(images[k], 1.0);
+    const fill::LatticeTets lt0 = fill::fill_octree(f->rf.tree, f->rf.analysis, 0, false);
+    fill::LatticeTets with = lt0, without = lt0;
+    decimate::Options o;
+    o.h_im = o.h_mi = 1.0;
+    o.block_voxels = 8;
+    const decimate::Input in{&f->iso, &f->rf.rooted, &f->rf.tree, &f->rf.reference};
+    const auto a = decimate::decimate(with, in, o);
+    o.skip_quiet_blocks = false;
+    const auto b = decimate::decimate(without, in, o);
+    EXPECT_EQ(with.points, without.points) << "image " << k;
+    EXPECT_EQ(with.tets, without.tets) << "image " << k;
+    EXPECT_EQ(with.labels, without.labels) << "image " << k;
+    EXPECT_EQ(a.attempts, b.attempts) << "image " << k;
+    EXPECT_EQ(a.accepted, b.accepted) << "image " << k;
+    EXPECT_EQ(a.deferred, b.deferred) << "image " << k;
+    EXPECT_EQ(a.rejected_quality, b.rejected_quality) << "image " << k;
+    EXPECT_EQ(a.passes, b.passes) << "image " << k;
+    // Not only as many attempts: the same ones in each pass (a block passed
+    // over when it should have tried an edge tries it later, if at all).
+    EXPECT_EQ(a.attempts_per_pass, b.attempts_per_pass) << "image " << k;
+    EXPECT_EQ(b.blocks_quiet, 0);
+    EXPECT_EQ(a.blocks_visited + a.blocks_quiet, b.blocks_visited) << "image " << k;
+    quiet += a.blocks_quiet;
+    // Every block judged quiet, visited all the same: none pushes an edge or
+    // defers a vertex (judging from stale summaries, after an earlier phase of
+    // the sweep collapsed edges beside it, would).
+    fill::LatticeTets checked = lt0;
+    o.skip_quiet_blocks = true;
+    o.check_quiet_blocks = true;
+    const auto c = decimate::decimate(checked, in, o);
+    EXPECT_EQ(c.quiet_misjudged, 0) << "image " << k << ": of " << c.blocks_quiet << " quiet blocks";
+    EXPECT_GT(c.blocks_quiet, 0) << "image " << k;  // (not as many as `a`'s: a visit renews the stamps)
+    EXPECT_EQ(checked.tets, without.tets) << "image " << k;
+  }
+  EXPECT_GT(quiet, 0) << "no block was ever passed over";
 }

@@ -17,12 +17,15 @@
 
 #include <tbb/enumerable_thread_specific.h>
 #include <tbb/parallel_for.h>
+#include <tbb/task_arena.h>
 #include <x86intrin.h>
 
 #include <algorithm>
+#include <atomic>
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
+#include <limits>
 #include <queue>
 #include <tuple>
 
@@ -33,6 +36,7 @@
 #include "decimate/link_conditions.hpp"
 #include "decimate/mesh_state.hpp"
 #include "decimate/quality_rule.hpp"
+#include "decimate/quiet_blocks.hpp"
 #include "decimate/single_manifold.hpp"
 #include "decimate/strata.hpp"
 
@@ -97,6 +101,7 @@ struct Decimator {
   std::vector<std::uint64_t> changed;  // per vertex: when its star last changed (phase << 32 | step)
   std::vector<std::uint64_t> tried;    // per vertex: when its edges were last all tried
   std::vector<char> deferred;          // per vertex: an edge of it was deferred in the current phase
+  std::vector<std::int32_t> reach;     // per vertex: at least its longest edge (L∞, half voxels)
   Stats st;
   tbb::enumerable_thread_specific<Worker> workers;
 
@@ -122,6 +127,19 @@ struct Decimator {
     changed.assign(s.pts.size(), 1);  // > tried: every vertex starts as a candidate
     tried.assign(s.pts.size(), 0);
     deferred.assign(s.pts.size(), 0);
+    reach.assign(s.pts.size(), 0);
+    tbb::parallel_for(std::size_t(0), s.pts.size(), [&](std::size_t v) {
+      std::int32_t r = 0;
+      for (const std::int32_t* p = s.inc.begin(v); p != s.inc.end(v); ++p)
+        for (auto x : s.tets[static_cast<std::size_t>(*p)]) r = std::max(r, linf(static_cast<std::int32_t>(v), x));
+      reach[v] = r;
+    });
+  }
+
+  std::int32_t linf(std::int32_t a, std::int32_t b) const {
+    const auto& p = s.pts[static_cast<std::size_t>(a)];
+    const auto& q = s.pts[static_cast<std::size_t>(b)];
+    return std::max({std::abs(p[0] - q[0]), std::abs(p[1] - q[1]), std::abs(p[2] - q[2])});
   }
 
   bool is_material(std::int32_t l) const { return l != kOutside && l != static_cast<std::int32_t>(opt.background); }
@@ -216,7 +234,13 @@ struct Decimator {
     // which the driver then pushes).
     edges_of(w, b, w.nb);
     changed[static_cast<std::size_t>(b)] = stamp;
-    for (auto x : w.nb) changed[static_cast<std::size_t>(x)] = stamp;
+    for (auto x : w.nb) {
+      changed[static_cast<std::size_t>(x)] = stamp;
+      // Edges only appear at b: the reach bounds stay upper bounds.
+      const std::int32_t d = linf(b, x);
+      reach[static_cast<std::size_t>(b)] = std::max(reach[static_cast<std::size_t>(b)], d);
+      reach[static_cast<std::size_t>(x)] = std::max(reach[static_cast<std::size_t>(x)], d);
+    }
     w.lap(10);
     return kAccepted;
   }
@@ -256,8 +280,14 @@ struct Decimator {
 
   // One block: its vertices (sorted), its cube and region. Shortest edges
   // first; an edge with both ends in the cube moves the higher index first.
-  void process_block(Worker& w, const std::vector<std::int32_t>& verts, const Region& cube, const Region& r,
-                     std::uint64_t phase) {
+  // What a block did: edges in its first push, vertices deferred, collapses accepted.
+  struct BlockResult {
+    std::size_t pushed = 0, deferred = 0;
+    std::int64_t accepted = 0;
+  };
+  BlockResult process_block(Worker& w, const std::vector<std::int32_t>& verts, const Region& cube, const Region& r,
+                            std::uint64_t phase) {
+    BlockResult out;
     // Shortest first, ties by ends: the order of one priority queue of every
     // push, kept as the sorted first push merged with a heap of the later
     // ones (the heap of all of them was a third of the driver's own time,
@@ -303,6 +333,7 @@ struct Decimator {
     w.first_cycles += __rdtsc() - b0;
     w.sort_cycles += __rdtsc() - b1;
     w.first_items += first.size();
+    out.pushed = first.size();
     std::size_t next = 0;
     // An edge pushed again while still queued comes out twice in a row: the
     // second is skipped. Nothing changed in between (had the first been
@@ -339,6 +370,7 @@ struct Decimator {
         ok = o == kAccepted;
       }
       if (ok) {
+        ++out.accepted;
         const std::uint64_t q0 = __rdtsc();
         push_edges(to, false, true);
         w.push_cycles += __rdtsc() - q0;
@@ -346,8 +378,9 @@ struct Decimator {
     }
     // A vertex with a deferred edge stays a candidate for the next sweep.
     for (auto v : verts)
-      if (deferred[static_cast<std::size_t>(v)]) tried[static_cast<std::size_t>(v)] = 0;
+      if (deferred[static_cast<std::size_t>(v)]) tried[static_cast<std::size_t>(v)] = 0, ++out.deferred;
     w.block_cycles += __rdtsc() - b0;
+    return out;
   }
 
   static double wall() { return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count(); }
@@ -371,16 +404,24 @@ struct Decimator {
     std::uint64_t phase = 0;
     double pass_start = wall();
     std::vector<std::vector<std::int32_t>> bucket;
+    std::vector<BucketSummary> summary;
+    std::vector<std::size_t> quiet_ids;
+    std::vector<BlockResult> results;
+    std::uint64_t idle_cycles = 0;  // thread cycles of the phases outside blocks (HORD_PROFILE)
+    const bool profile = std::getenv("HORD_PROFILE") != nullptr;
+    const int lanes = std::max(1, tbb::this_task_arena::max_concurrency());
     for (;; block *= 2) {
       const bool whole = 2 * block >= root_half;  // one block covers the root: no regions
       for (int sweep = 0;; ++sweep) {
-        std::int64_t accepted = 0;
+        std::int64_t accepted = 0, visited = 0, quiet = 0, attempts = 0;
+        for (int k = 0; k < kOutcomes; ++k) attempts -= total(k);
         for (int shift = 0; shift < (whole ? 1 : 2); ++shift) {
           // Blocks of 2*block half voxels, origin shifted by `block` on the odd sweep.
           const std::int32_t side = 2 * block, off = shift ? block : 0;
           const std::int32_t nb = (root_half + off + side - 1) / side + 1;
           auto block_of = [&](const L3& p, int k) { return (p[k] + off) / side; };
           bucket.assign(static_cast<std::size_t>(nb) * static_cast<std::size_t>(nb) * static_cast<std::size_t>(nb), {});
+          summary.assign(bucket.size(), {});
           for (std::size_t v = 0; v < s.pts.size(); ++v) {
             if (dead[v]) continue;
             const auto& p = s.pts[v];
@@ -388,6 +429,7 @@ struct Decimator {
                                    static_cast<std::size_t>(nb) * (static_cast<std::size_t>(block_of(p, 1)) +
                                                                    static_cast<std::size_t>(nb) * static_cast<std::size_t>(block_of(p, 2)));
             bucket[id].push_back(static_cast<std::int32_t>(v));
+            summary[id].add(changed[v], tried[v], reach[v]);
           }
           for (int colour = 0; colour < (whole ? 1 : 8); ++colour) {
             ++phase;
@@ -397,10 +439,34 @@ struct Decimator {
               const std::size_t bx = id % static_cast<std::size_t>(nb), by = (id / static_cast<std::size_t>(nb)) % static_cast<std::size_t>(nb),
                                 bz = id / (static_cast<std::size_t>(nb) * static_cast<std::size_t>(nb));
               const int c = static_cast<int>((bx & 1) | ((by & 1) << 1) | ((bz & 1) << 2));
-              if (whole || c == colour) ids.push_back(id);
+              if (!whole && c != colour) continue;
+              if (opt.skip_quiet_blocks &&
+                  block_is_quiet(summary, nb, static_cast<std::int32_t>(bx), static_cast<std::int32_t>(by), static_cast<std::int32_t>(bz),
+                                 whole ? std::numeric_limits<std::int32_t>::max() : block)) {
+                ++quiet;
+                if (opt.check_quiet_blocks) quiet_ids.push_back(id);
+                continue;
+              }
+              ids.push_back(id);
             }
+            visited += static_cast<std::int64_t>(ids.size());
+            // The test's check: the quiet blocks are visited after all, and must do nothing.
+            const std::size_t n_busy = ids.size();
+            ids.insert(ids.end(), quiet_ids.begin(), quiet_ids.end());
+            quiet_ids.clear();
+            // Largest blocks first, each thread taking the next: a phase of a
+            // few dozen blocks ends with fewer stragglers (the order of the
+            // blocks of a phase does not change the mesh: their regions are
+            // disjoint).
+            std::stable_sort(ids.begin(), ids.begin() + static_cast<std::ptrdiff_t>(n_busy),
+                             [&](std::size_t x, std::size_t y) { return bucket[x].size() > bucket[y].size(); });
+            results.assign(ids.size(), {});
             const std::int64_t before = total(kAccepted);
-            tbb::parallel_for(std::size_t(0), ids.size(), [&](std::size_t i) {
+            std::uint64_t busy0 = 0;
+            if (profile) workers.combine_each([&](const Worker& x) { busy0 += x.block_cycles; });
+            const std::uint64_t ph0 = __rdtsc();
+            std::atomic<std::size_t> next{0};
+            const auto run_block = [&](std::size_t i) {
               const std::size_t id = ids[i];
               const std::int32_t bx = static_cast<std::int32_t>(id % static_cast<std::size_t>(nb));
               const std::int32_t by = static_cast<std::int32_t>((id / static_cast<std::size_t>(nb)) % static_cast<std::size_t>(nb));
@@ -412,17 +478,43 @@ struct Decimator {
                 cube.lo[k] = o[k], cube.hi[k] = o[k] + side;
                 region.lo[k] = o[k] - block, region.hi[k] = o[k] + side + block;
               }
-              process_block(workers.local(), bucket[id], cube, region, phase);
+              results[i] = process_block(workers.local(), bucket[id], cube, region, phase);
+            };
+            const int n_lanes = static_cast<int>(std::min<std::size_t>(static_cast<std::size_t>(lanes), ids.size()));
+            tbb::parallel_for(0, n_lanes, [&](int) {
+              for (std::size_t i = next++; i < ids.size(); i = next++) run_block(i);
             }, tbb::simple_partitioner());
+            // A block that collapsed changed stars anywhere in its region: the
+            // 27 buckets around it are no longer quiet in this shift's later phases.
+            for (std::size_t i = 0; i < ids.size(); ++i) {
+              if (i >= n_busy && (results[i].pushed || results[i].deferred)) ++st.quiet_misjudged;
+              if (!results[i].accepted) continue;
+              const auto id = static_cast<std::int32_t>(ids[i]);
+              const std::int32_t bx = id % nb, by = (id / nb) % nb, bz = id / (nb * nb);
+              for (std::int32_t z = std::max(0, bz - 1); z <= std::min(nb - 1, bz + 1); ++z)
+                for (std::int32_t y = std::max(0, by - 1); y <= std::min(nb - 1, by + 1); ++y)
+                  for (std::int32_t x = std::max(0, bx - 1); x <= std::min(nb - 1, bx + 1); ++x)
+                    summary[static_cast<std::size_t>(x + nb * (y + nb * z))].changed = ~std::uint64_t(0);
+            }
+            if (profile) {
+              std::uint64_t busy1 = 0;
+              workers.combine_each([&](const Worker& x) { busy1 += x.block_cycles; });
+              const std::uint64_t span = static_cast<std::uint64_t>(lanes) * (__rdtsc() - ph0);
+              idle_cycles += span > busy1 - busy0 ? span - (busy1 - busy0) : 0;
+            }
             accepted += total(kAccepted) - before;
           }
           if (opt.progress)
             opt.progress(std::min(0.99, static_cast<double>(total(kAccepted)) / static_cast<double>(s.pts.size() + 1)));
         }
         ++st.passes;
-        if (std::getenv("HORD_PROFILE"))
-          std::fprintf(stderr, "  pass %d: blocks of %d voxels, sweep %d: %lld accepted, %.2f s\n", st.passes, block, sweep,
-                       static_cast<long long>(accepted), wall() - pass_start);
+        st.blocks_visited += visited, st.blocks_quiet += quiet;
+        for (int k = 0; k < kOutcomes; ++k) attempts += total(k);
+        st.attempts_per_pass.push_back(attempts);
+        if (profile)
+          std::fprintf(stderr, "  pass %d: blocks of %d voxels, sweep %d: %lld accepted of %lld attempts, %.2f s (%lld blocks visited, %lld quiet)\n",
+                       st.passes, block, sweep, static_cast<long long>(accepted), static_cast<long long>(attempts), wall() - pass_start, static_cast<long long>(visited),
+                       static_cast<long long>(quiet));
         pass_start = wall();
         if (accepted == 0) break;
       }
@@ -479,6 +571,8 @@ struct Decimator {
       auto g = [](std::uint64_t c) { return static_cast<double>(c) * 1e-9; };
       std::fprintf(stderr, "  setup: fidelity %.2f leaves %.2f outer %.2f Gcycles; loop %.2f Gcycles\n", g(c1 - c0), g(c2 - c1),
                    g(c3 - c2), g(c4 - c3));
+      std::fprintf(stderr, "  phases: %lld blocks visited, %lld quiet ones passed over; %.2f thread Gcycles idle (%d threads)\n",
+                   static_cast<long long>(st.blocks_visited), static_cast<long long>(st.blocks_quiet), g(idle_cycles), lanes);
       std::uint64_t blocks = 0, firsts = 0, sorts = 0, items = 0, pushes = 0, attempts = 0;
       workers.combine_each([&](const Worker& x) {
         blocks += x.block_cycles, firsts += x.first_cycles, sorts += x.sort_cycles, items += x.first_items, pushes += x.push_cycles;

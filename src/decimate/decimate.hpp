@@ -38,6 +38,8 @@ struct Options {
   std::int32_t block_voxels = 32; // edge of the parallel blocks (a power of two >= 8); the result depends on it, not on threads
   std::optional<double> max_edge; // iso voxels: no collapse creates a longer edge (--max-edge)
   bool skip_repeats = true;       // an edge popped twice in a row is tried once (the same mesh either way)
+  bool skip_quiet_blocks = true;  // a block where nothing changed since its edges were tried is passed over (the same mesh either way)
+  bool check_quiet_blocks = false;  // for the test: visit the quiet blocks all the same, counting those that did anything
   std::function<void(double)> progress;
 };
 
@@ -46,7 +48,10 @@ struct Stats {
   std::int64_t rejected_stratum = 0, rejected_link = 0, rejected_quality = 0, rejected_mesh_to_image = 0,
                rejected_image_to_mesh = 0, rejected_manifold = 0, rejected_embedding = 0, rejected_edge_length = 0;
   std::int64_t repeats_skipped = 0;  // edges popped again right after themselves (queued twice), not tried again
+  std::int64_t blocks_visited = 0, blocks_quiet = 0;  // blocks processed, and passed over as quiet (quiet_blocks.hpp)
+  std::int64_t quiet_misjudged = 0;  // with check_quiet_blocks: quiet blocks that pushed an edge or deferred a vertex
   int passes = 0;
+  std::vector<std::int64_t> attempts_per_pass;  // attempts (deferred ones too) in each pass
   // Where the time went (the cost model of docs/design.md): setup steps, the
   // collapse loop, and within it the attempts by outcome ("accepted",
   // "rejected_quality", ...), and the time in each step of every attempt that reached it (thread time: summed over threads).
