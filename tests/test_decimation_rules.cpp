@@ -2185,6 +2185,40 @@ TEST(SingleManifold, LeafMembershipsAreTheLeavesWhoseClosedCubeHoldsTheVertex) {
   EXPECT_EQ(u, leaves_in(v->tree, {{3, 3, 3, 4, 4, 4}, {0, 0, 0, 1, 1, 1}}));
 }
 
+TEST(SingleManifold, LeafMembershipsOfManyVerticesAreTheBruteForceOnes) {
+  // More vertices than setup's chunk (65536), at random lattice points of a
+  // tree of one- and two-voxel leaves: every list is the leaves of the voxels
+  // whose closed cube holds the point, sorted, each once.
+  auto v = voxels(box_image(8, 1, 3), 3, 1);
+  std::vector<char> split(v->tree.size(), 0);
+  for (std::size_t i = 0; i < split.size(); i += 3) split[i] = 1;
+  v->tree = octree::split_leaves(v->tree, split);
+  ASSERT_GT(v->tree.size(), 64u);
+  std::mt19937 rng(3);
+  std::uniform_int_distribution<int> c(0, 16);
+  std::vector<L3> pts(150000);
+  for (auto& p : pts) p = {c(rng), c(rng), c(rng)};
+  auto s = make_state(pts, {}, {});
+  LeafMemberships lm;
+  lm.setup(*s, v->tree);
+  std::vector<std::int32_t> u;
+  for (std::size_t i = 0; i < pts.size(); ++i) {
+    std::vector<std::int32_t> want;
+    for (int z = 0; z < 8; ++z)
+      for (int y = 0; y < 8; ++y)
+        for (int x = 0; x < 8; ++x) {
+          const int q[3] = {x, y, z};
+          bool in = true;
+          for (int a = 0; a < 3; ++a) in = in && 2 * q[a] <= pts[i][a] && pts[i][a] <= 2 * q[a] + 2;
+          if (in) want.push_back(static_cast<std::int32_t>(v->tree.find_or_none({x, y, z})));
+        }
+    std::sort(want.begin(), want.end());
+    want.erase(std::unique(want.begin(), want.end()), want.end());
+    lm.union_of(static_cast<std::int32_t>(i), static_cast<std::int32_t>(i), u);
+    ASSERT_EQ(u, want) << "vertex " << i << " at " << pts[i][0] << " " << pts[i][1] << " " << pts[i][2];
+  }
+}
+
 // ===========================================================================
 // The driver: an edge queued twice and popped in a row is tried once
 

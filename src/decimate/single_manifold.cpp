@@ -1,5 +1,7 @@
 #include "decimate/single_manifold.hpp"
 
+#include <tbb/parallel_for.h>
+
 #include <algorithm>
 #include <array>
 
@@ -9,25 +11,39 @@ namespace hord::decimate {
 
 void LeafMemberships::setup(const State& s, const octree::LinearTree<3>& T) {
   lists_.init(s.pts.size());
-  std::vector<std::int32_t> ls;
-  for (std::size_t v = 0; v < s.pts.size(); ++v) {
-    const auto& p = s.pts[v];
-    std::int32_t lo[3], n[3];
-    for (int a = 0; a < 3; ++a) {
-      // Voxels whose closed cube contains the half-voxel lattice point.
-      if (p[a] % 2 == 0) lo[a] = p[a] / 2 - 1, n[a] = 2;
-      else lo[a] = (p[a] - 1) / 2, n[a] = 1;
-    }
-    ls.clear();
-    for (int z = 0; z < n[2]; ++z)
-      for (int y = 0; y < n[1]; ++y)
-        for (int x = 0; x < n[0]; ++x) {
-          const octree::Point<3> q{lo[0] + x, lo[1] + y, lo[2] + z};
-          const auto leaf = T.find_or_none(q);
-          if (leaf >= 0) ls.push_back(static_cast<std::int32_t>(leaf));
+  // The leaves of each vertex found in parallel, a chunk of vertices at a
+  // time (up to eight leaves each: the voxels whose closed cube holds the
+  // point), then listed in vertex order: the same lists as one loop, without
+  // a whole copy of them.
+  constexpr std::size_t kChunk = 65536;
+  std::vector<std::array<std::int32_t, 8>> found(std::min(kChunk, s.pts.size()));
+  std::vector<std::uint8_t> count(found.size());
+  for (std::size_t first = 0; first < s.pts.size(); first += kChunk) {
+    const std::size_t last = std::min(s.pts.size(), first + kChunk);
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(first, last, 1024), [&](const auto& r) {
+      for (std::size_t v = r.begin(); v != r.end(); ++v) {
+        const auto& p = s.pts[v];
+        std::int32_t lo[3], n[3];
+        for (int a = 0; a < 3; ++a) {
+          // Voxels whose closed cube contains the half-voxel lattice point.
+          if (p[a] % 2 == 0) lo[a] = p[a] / 2 - 1, n[a] = 2;
+          else lo[a] = (p[a] - 1) / 2, n[a] = 1;
         }
-    sort_unique(ls);
-    for (auto l : ls) lists_.add(v, l);
+        auto& ls = found[v - first];
+        std::uint8_t k = 0;
+        for (int z = 0; z < n[2]; ++z)
+          for (int y = 0; y < n[1]; ++y)
+            for (int x = 0; x < n[0]; ++x) {
+              const octree::Point<3> q{lo[0] + x, lo[1] + y, lo[2] + z};
+              const auto leaf = T.find_or_none(q);
+              if (leaf >= 0) ls[k++] = static_cast<std::int32_t>(leaf);
+            }
+        std::sort(ls.begin(), ls.begin() + k);
+        count[v - first] = static_cast<std::uint8_t>(std::unique(ls.begin(), ls.begin() + k) - ls.begin());
+      }
+    });
+    for (std::size_t v = first; v < last; ++v)
+      for (std::uint8_t k = 0; k < count[v - first]; ++k) lists_.add(v, found[v - first][k]);
   }
 }
 
