@@ -101,7 +101,10 @@ struct Decimator {
   std::vector<std::uint64_t> changed;  // per vertex: when its star last changed (phase << 32 | step)
   std::vector<std::uint64_t> tried;    // per vertex: when its edges were last all tried
   std::vector<char> deferred;          // per vertex: an edge of it was deferred in the current phase
-  std::vector<std::int32_t> reach;     // per vertex: at least its longest edge (L∞, half voxels)
+  // Per vertex: at least its longest edge (L∞, half voxels), saturating at
+  // kFar (a byte per vertex: a bound is only compared with block margins).
+  static constexpr std::int32_t kFar = 255;
+  std::vector<std::uint8_t> reach;
   Stats st;
   tbb::enumerable_thread_specific<Worker> workers;
 
@@ -132,7 +135,7 @@ struct Decimator {
       std::int32_t r = 0;
       for (const std::int32_t* p = s.inc.begin(v); p != s.inc.end(v); ++p)
         for (auto x : s.tets[static_cast<std::size_t>(*p)]) r = std::max(r, linf(static_cast<std::int32_t>(v), x));
-      reach[v] = r;
+      reach[v] = static_cast<std::uint8_t>(std::min(r, kFar));
     });
   }
 
@@ -238,8 +241,9 @@ struct Decimator {
       changed[static_cast<std::size_t>(x)] = stamp;
       // Edges only appear at b: the reach bounds stay upper bounds.
       const std::int32_t d = linf(b, x);
-      reach[static_cast<std::size_t>(b)] = std::max(reach[static_cast<std::size_t>(b)], d);
-      reach[static_cast<std::size_t>(x)] = std::max(reach[static_cast<std::size_t>(x)], d);
+      const auto r = static_cast<std::uint8_t>(std::min(d, kFar));
+      reach[static_cast<std::size_t>(b)] = std::max(reach[static_cast<std::size_t>(b)], r);
+      reach[static_cast<std::size_t>(x)] = std::max(reach[static_cast<std::size_t>(x)], r);
     }
     w.lap(10);
     return kAccepted;
@@ -442,7 +446,7 @@ struct Decimator {
               if (!whole && c != colour) continue;
               if (opt.skip_quiet_blocks &&
                   block_is_quiet(summary, nb, static_cast<std::int32_t>(bx), static_cast<std::int32_t>(by), static_cast<std::int32_t>(bz),
-                                 whole ? std::numeric_limits<std::int32_t>::max() : block)) {
+                                 whole ? std::numeric_limits<std::int32_t>::max() : std::min(block, kFar - 1))) {
                 ++quiet;
                 if (opt.check_quiet_blocks) quiet_ids.push_back(id);
                 continue;
@@ -527,8 +531,8 @@ struct Decimator {
     auto sec = [&](std::uint64_t c) { return static_cast<double>(c) / tsc; };
     st.seconds = {{"setup_fidelity", sec(c1 - c0)}, {"setup_leaves", sec(c2 - c1)}, {"setup_outer", sec(c3 - c2)},
                   {"collapses", sec(c4 - c3)}};
-    // Points: lattice and u-space positions, hint, failed entry, dead, changed, tried, deferred; tetrahedra: vertices, label, alive.
-    const std::size_t point_bytes = s.pts.size() * (sizeof(L3) + sizeof(Vec<3>) + 4 + 4 + 1 + 8 + 8 + 1);
+    // Points: lattice and u-space positions, hint, failed entry, dead, changed, tried, deferred, reach; tetrahedra: vertices, label, alive.
+    const std::size_t point_bytes = s.pts.size() * (sizeof(L3) + sizeof(Vec<3>) + 4 + 4 + 1 + 8 + 8 + 1 + 1);
     const std::size_t tet_bytes = s.tets.size() * (sizeof(s.tets[0]) + 4 + 1);
     st.bytes = static_cast<std::int64_t>(point_bytes + tet_bytes + s.inc.bytes() + fidelity.bytes() + leaves.bytes() + outer.bytes());
     {
