@@ -2222,6 +2222,30 @@ TEST(SingleManifold, LeafMembershipsOfManyVerticesAreTheBruteForceOnes) {
 // ===========================================================================
 // The driver: an edge queued twice and popped in a row is tried once
 
+namespace {
+// The fill of `f` decimated twice: with `o`, and with o.*flag off.
+struct TwoDecimations {
+  fill::LatticeTets filled, with, without;
+  decimate::Stats a, b;
+};
+TwoDecimations decimate_with_and_without(const Filled& f, decimate::Options o, bool decimate::Options::*flag) {
+  TwoDecimations t;
+  t.filled = fill::fill_octree(f.rf.tree, f.rf.analysis, 0, false);
+  t.with = t.filled, t.without = t.filled;
+  const decimate::Input in{&f.iso, &f.rf.rooted, &f.rf.tree, &f.rf.reference};
+  t.a = decimate::decimate(t.with, in, o);
+  o.*flag = false;
+  t.b = decimate::decimate(t.without, in, o);
+  return t;
+}
+void expect_same_mesh(const fill::LatticeTets& x, const fill::LatticeTets& y, std::size_t image) {
+  EXPECT_EQ(x.points, y.points) << "image " << image;
+  EXPECT_EQ(x.tets, y.tets) << "image " << image;
+  EXPECT_EQ(x.labels, y.labels) << "image " << image;
+}
+}  // namespace
+
+
 TEST(DecimationDriver, SkippingRepeatedEdgesChangesNoMesh) {
   // The same fill decimated with and without skipping an edge popped right
   // after itself: the same mesh and the same accepted collapses, with fewer
@@ -2241,18 +2265,12 @@ TEST(DecimationDriver, SkippingRepeatedEdgesChangesNoMesh) {
   }
   for (std::size_t k = 0; k < images.size(); ++k) {
     auto f = fill_image(images[k], 1.0);
-    const fill::LatticeTets lt0 = fill::fill_octree(f->rf.tree, f->rf.analysis, 0, false);
-    fill::LatticeTets with = lt0, without = lt0;
     decimate::Options o;
     o.h_im = o.h_mi = 1.0;
     o.max_edge = 2.5;  // the edge-length rule refuses too
-    const decimate::Input in{&f->iso, &f->rf.rooted, &f->rf.tree, &f->rf.reference};
-    const auto a = decimate::decimate(with, in, o);
-    o.skip_repeats = false;
-    const auto b = decimate::decimate(without, in, o);
-    EXPECT_EQ(with.points, without.points) << "image " << k;
-    EXPECT_EQ(with.tets, without.tets) << "image " << k;
-    EXPECT_EQ(with.labels, without.labels) << "image " << k;
+    const TwoDecimations t = decimate_with_and_without(*f, o, &decimate::Options::skip_repeats);
+    const decimate::Stats &a = t.a, &b = t.b;
+    expect_same_mesh(t.with, t.without, k);
     EXPECT_GT(a.repeats_skipped, 0) << "image " << k << ": nothing was skipped";
     EXPECT_EQ(b.repeats_skipped, 0);
     EXPECT_EQ(a.accepted, b.accepted) << "image " << k;
@@ -2325,18 +2343,12 @@ TEST(DecimationDriver, PassingOverQuietBlocksChangesNoMesh) {
   std::int64_t quiet = 0;
   for (std::size_t k = 0; k < images.size(); ++k) {
     auto f = fill_image(images[k], 1.0);
-    const fill::LatticeTets lt0 = fill::fill_octree(f->rf.tree, f->rf.analysis, 0, false);
-    fill::LatticeTets with = lt0, without = lt0;
     decimate::Options o;
     o.h_im = o.h_mi = 1.0;
     o.block_voxels = 8;
-    const decimate::Input in{&f->iso, &f->rf.rooted, &f->rf.tree, &f->rf.reference};
-    const auto a = decimate::decimate(with, in, o);
-    o.skip_quiet_blocks = false;
-    const auto b = decimate::decimate(without, in, o);
-    EXPECT_EQ(with.points, without.points) << "image " << k;
-    EXPECT_EQ(with.tets, without.tets) << "image " << k;
-    EXPECT_EQ(with.labels, without.labels) << "image " << k;
+    const TwoDecimations t = decimate_with_and_without(*f, o, &decimate::Options::skip_quiet_blocks);
+    const decimate::Stats &a = t.a, &b = t.b;
+    expect_same_mesh(t.with, t.without, k);
     EXPECT_EQ(a.attempts, b.attempts) << "image " << k;
     EXPECT_EQ(a.accepted, b.accepted) << "image " << k;
     EXPECT_EQ(a.deferred, b.deferred) << "image " << k;
@@ -2351,13 +2363,12 @@ TEST(DecimationDriver, PassingOverQuietBlocksChangesNoMesh) {
     // Every block judged quiet, visited all the same: none pushes an edge or
     // defers a vertex (judging from stale summaries, after an earlier phase of
     // the sweep collapsed edges beside it, would).
-    fill::LatticeTets checked = lt0;
-    o.skip_quiet_blocks = true;
+    fill::LatticeTets checked = t.filled;
     o.check_quiet_blocks = true;
-    const auto c = decimate::decimate(checked, in, o);
+    const auto c = decimate::decimate(checked, {&f->iso, &f->rf.rooted, &f->rf.tree, &f->rf.reference}, o);
     EXPECT_EQ(c.quiet_misjudged, 0) << "image " << k << ": of " << c.blocks_quiet << " quiet blocks";
     EXPECT_GT(c.blocks_quiet, 0) << "image " << k;  // (not as many as `a`'s: a visit renews the stamps)
-    EXPECT_EQ(checked.tets, without.tets) << "image " << k;
+    expect_same_mesh(checked, t.without, k);
   }
   EXPECT_GT(quiet, 0) << "no block was ever passed over";
 }
