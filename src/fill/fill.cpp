@@ -10,7 +10,7 @@
 #include <vector>
 
 #include "geometry/predicates.hpp"
-#include "util/flat_key_index.hpp"
+#include "util/first_appearance.hpp"
 
 namespace hord::fill {
 
@@ -101,7 +101,9 @@ LatticeTets fill_octree(const surface::LinearTree<3>& t, const surface::Analysis
   // tetrahedron, 3.5 times the final arrays) to a chunk's worth.
   constexpr std::size_t kChunk = 16384;
   LatticeTets out;
-  util::FlatKeyIndex index;  // point ids by packed lattice key (21-bit fields: never all bits set)
+  util::FirstAppearance numbering;  // point ids by packed lattice key (21-bit fields: never all bits set)
+  std::vector<const Tet*> tets;
+  std::vector<std::size_t> fresh;
   std::vector<std::vector<Tet>> per_leaf(std::min(kChunk, t.size()));
   for (std::size_t first = 0; first < t.size(); first += kChunk) {
     const std::size_t last = std::min(t.size(), first + kChunk);
@@ -114,18 +116,20 @@ LatticeTets fill_octree(const surface::LinearTree<3>& t, const surface::Analysis
           if (geom::orient3d(i3(tet.v[0]), i3(tet.v[1]), i3(tet.v[2]), i3(tet.v[3])) < 0) std::swap(tet.v[2], tet.v[3]);
       }
     });
+    // The chunk's tetrahedra in leaf order, their points numbered by first
+    // appearance (in parallel: the same numbers as one pass over them).
+    tets.clear();
     for (std::size_t i = first; i < last; ++i)
-      for (const auto& tet : per_leaf[i - first]) {
-        std::array<std::int32_t, 4> ids{};
-        for (int k = 0; k < 4; ++k) {
-          bool fresh = false;
-          ids[static_cast<std::size_t>(k)] =
-              index.find_or_add(pack(tet.v[static_cast<std::size_t>(k)]), static_cast<std::int32_t>(out.points.size()), fresh);
-          if (fresh) out.points.push_back(tet.v[static_cast<std::size_t>(k)]);
-        }
-        out.tets.push_back(ids);
-        out.labels.push_back(tet.label);
-      }
+      for (const auto& tet : per_leaf[i - first]) tets.push_back(&tet);
+    const std::size_t base = out.tets.size();
+    out.tets.resize(base + tets.size());
+    out.labels.resize(base + tets.size());
+    fresh.clear();
+    numbering.number(
+        4 * tets.size(), [&](std::size_t r) { return pack(tets[r / 4]->v[r % 4]); },
+        [&](std::size_t r) -> std::int32_t& { return out.tets[base + r / 4][r % 4]; }, fresh);
+    for (auto r : fresh) out.points.push_back(tets[r / 4]->v[r % 4]);
+    tbb::parallel_for(std::size_t(0), tets.size(), [&](std::size_t k) { out.labels[base + k] = tets[k]->label; });
   }
   return out;
 }

@@ -7,7 +7,7 @@
 #include <tuple>
 
 #include "geometry/predicates.hpp"
-#include "util/flat_key_index.hpp"
+#include "util/first_appearance.hpp"
 
 namespace hord::surface {
 
@@ -113,24 +113,27 @@ LatticeSurface build_surface(const LinearTree<3>& t, const Analysis& an) {
     const Tri &x = tri_of(a), &y = tri_of(b);
     return std::tie(x.v, x.sides, x.owners) < std::tie(y.v, y.sides, y.owners);
   });
+  // Points numbered by first appearance in that order (in parallel: the same
+  // numbers as one pass).
   LatticeSurface out;
-  util::FlatKeyIndex index;
-  index.reserve(order.size() / 2 + 16);
-  out.tris.reserve(order.size());
-  out.sides.reserve(order.size());
-  out.owners.reserve(order.size());
-  for (const auto& o : order) {
-    const Tri& tr = tri_of(o);
-    std::array<std::int32_t, 3> ids{};
-    for (int j = 0; j < 3; ++j) {
-      bool fresh = false;
-      ids[static_cast<std::size_t>(j)] = index.find_or_add(pack(tr.v[static_cast<std::size_t>(j)]), static_cast<std::int32_t>(out.points.size()), fresh);
-      if (fresh) out.points.push_back(tr.v[static_cast<std::size_t>(j)]);
-    }
-    out.tris.push_back(ids);
-    out.sides.push_back(tr.sides);
-    out.owners.push_back(tr.owners);
-  }
+  const std::size_t nt = order.size();
+  out.tris.resize(nt);
+  std::vector<std::size_t> fresh;
+  fresh.reserve(nt / 2 + 16);
+  util::FirstAppearance numbering;
+  numbering.reserve(nt / 2 + 16);
+  numbering.number(
+      3 * nt, [&](std::size_t i) { return pack(tri_of(order[i / 3]).v[i % 3]); },
+      [&](std::size_t i) -> std::int32_t& { return out.tris[i / 3][i % 3]; }, fresh);
+  out.points.resize(fresh.size());
+  out.sides.resize(nt);
+  out.owners.resize(nt);
+  tbb::parallel_for(std::size_t(0), fresh.size(), [&](std::size_t k) { out.points[k] = tri_of(order[fresh[k] / 3]).v[fresh[k] % 3]; });
+  tbb::parallel_for(std::size_t(0), nt, [&](std::size_t k) {
+    const Tri& tr = tri_of(order[k]);
+    out.sides[k] = tr.sides;
+    out.owners[k] = tr.owners;
+  });
   return out;
 }
 
