@@ -151,9 +151,7 @@ double dist_point_triangle(const P3& p, const P3& a, const P3& b, const P3& c) {
 std::unique_ptr<State> make_state(const std::vector<L3>& pts, const std::vector<Cell>& tets, const std::vector<std::int32_t>& labels) {
   auto s = std::make_unique<State>();
   s->pts = pts;
-  s->u.resize(pts.size());
-  for (std::size_t i = 0; i < pts.size(); ++i)
-    for (int a = 0; a < 3; ++a) s->u[i][a] = 0.5 * pts[i][a];  // RootedGrid::to_u with origin 0
+  // u0 = 0: RootedGrid::to_u with origin 0.
   s->tets = tets;
   s->lab = labels;
   s->alive.assign(tets.size(), 1);
@@ -302,7 +300,7 @@ std::unique_ptr<Filled> fill_image(Image3 image, double h, bool decimated = fals
   }
   std::vector<std::int32_t> labels(lt.labels.begin(), lt.labels.end());
   f->s = make_state(lt.points, lt.tets, labels);
-  for (std::size_t i = 0; i < lt.points.size(); ++i) f->s->u[i] = f->rf.rooted.to_u(lt.points[i]);
+  for (int a = 0; a < 3; ++a) f->s->u0[static_cast<std::size_t>(a)] = static_cast<double>(f->rf.rooted.origin[a]);
   return f;
 }
 
@@ -1262,8 +1260,7 @@ TEST(Embedding, NoFoldRejectsABoundaryEdgeTurningByMoreThan2Pi) {
   // P7 -> B, B = (12,9,0) a point (of no tetrahedron) at 14° past P0: the
   // boundary edge O O' then turns by 225° + 149° = 374° > 2π.
   auto s = fan270();
-  s->pts.push_back({12, 9, 0});
-  s->u.push_back({6, 4.5, 0});
+  s->pts.push_back({12, 9, 0});  // u-space (6, 4.5, 0)
   s->inc.init(s->pts.size());
   for (std::size_t t = 0; t < s->tets.size(); ++t)
     for (auto v : s->tets[t]) s->inc.add(static_cast<std::size_t>(v), static_cast<std::int32_t>(t));
@@ -1382,12 +1379,12 @@ bool no_fold_by_angle_sums(const State& s, std::int32_t a, std::int32_t b, const
       std::vector<std::int32_t> o;
       for (auto v : c)
         if (v != p && v != q) o.push_back(v);
-      const auto &P = s.u[static_cast<std::size_t>(p)], &Q = s.u[static_cast<std::size_t>(q)];
+      const auto &P = s.u(p), &Q = s.u(q);
       std::array<double, 3> e{}, w0{}, w1{};
       for (int k = 0; k < 3; ++k) e[k] = Q[k] - P[k];
       auto perp = [&](std::int32_t v, std::array<double, 3>& x) {
         double f = 0, ee = 0;
-        for (int k = 0; k < 3; ++k) x[k] = s.u[static_cast<std::size_t>(v)][k] - P[k], f += x[k] * e[k], ee += e[k] * e[k];
+        for (int k = 0; k < 3; ++k) x[k] = s.u(v)[k] - P[k], f += x[k] * e[k], ee += e[k] * e[k];
         for (int k = 0; k < 3; ++k) x[k] -= f / ee * e[k];
       };
       perp(o[0], w0), perp(o[1], w1);
@@ -1688,7 +1685,7 @@ TEST(Decimation, LabelledFacesListsEachFaceBetweenLabelsOnceInKeyOrder) {
 
 namespace {
 P3 U(const State& s, std::int32_t v) {
-  const auto& u = s.u[static_cast<std::size_t>(v)];
+  const auto& u = s.u(v);
   return {u[0], u[1], u[2]};
 }
 

@@ -114,8 +114,7 @@ struct Decimator {
     s.lab.assign(m.labels.begin(), m.labels.end());
     m.labels = {};
     s.alive.assign(s.tets.size(), 1);
-    s.u.resize(s.pts.size());
-    for (std::size_t i = 0; i < s.pts.size(); ++i) s.u[i] = in.rooted->to_u(s.pts[i]);
+    for (int a = 0; a < 3; ++a) s.u0[static_cast<std::size_t>(a)] = static_cast<double>(in.rooted->origin[a]);
     {
       std::vector<std::int32_t> degree(s.pts.size(), 0);
       for (const auto& c : s.tets)
@@ -531,8 +530,8 @@ struct Decimator {
     auto sec = [&](std::uint64_t c) { return static_cast<double>(c) / tsc; };
     st.seconds = {{"setup_fidelity", sec(c1 - c0)}, {"setup_leaves", sec(c2 - c1)}, {"setup_outer", sec(c3 - c2)},
                   {"collapses", sec(c4 - c3)}};
-    // Points: lattice and u-space positions, hint, failed entry, dead, changed, tried, deferred, reach; tetrahedra: vertices, label, alive.
-    const std::size_t point_bytes = s.pts.size() * (sizeof(L3) + sizeof(Vec<3>) + 4 + 4 + 1 + 8 + 8 + 1 + 1);
+    // Points: lattice position, hint, failed entry, dead, changed, tried, deferred, reach; tetrahedra: vertices, label, alive.
+    const std::size_t point_bytes = s.pts.size() * (sizeof(L3) + 4 + 4 + 1 + 8 + 8 + 1 + 1);
     const std::size_t tet_bytes = s.tets.size() * (sizeof(s.tets[0]) + 4 + 1);
     st.bytes = static_cast<std::int64_t>(point_bytes + tet_bytes + s.inc.bytes() + fidelity.bytes() + leaves.bytes() + outer.bytes());
     {

@@ -253,11 +253,11 @@ void pairs_around(const State& s, std::int32_t a, std::int32_t b, std::int32_t p
 // The total dihedral angle around (p, q) of the tetrahedra `pairs`, in
 // floating point, for irregular stars (see no_fold).
 double angle_sum(const State& s, std::int32_t p, std::int32_t q, const std::vector<std::array<std::int32_t, 2>>& pairs) {
-  const auto& P = s.u[static_cast<std::size_t>(p)];
-  const auto& Q = s.u[static_cast<std::size_t>(q)];
+  const auto& P = s.u(p);
+  const auto& Q = s.u(q);
   const auto e = geom::sub<3>(Q, P);
   auto perp = [&](std::int32_t v) {
-    auto x = geom::sub<3>(s.u[static_cast<std::size_t>(v)], P);
+    auto x = geom::sub<3>(s.u(v), P);
     const double f = geom::dot<3>(x, e) / geom::dot<3>(e, e);
     for (int d = 0; d < 3; ++d) x[d] -= f * e[d];
     return x;

@@ -36,7 +36,7 @@ FacetTargets<3> small_targets(const State& s, const std::vector<TriKey>& tris) {
   std::vector<std::int32_t> ids;
   // Shared vertices must share ids for coplanar partners: merge by position.
   auto id = [&](std::int32_t v) {
-    const auto& p = s.u[static_cast<std::size_t>(v)];
+    const auto& p = s.u(v);
     for (std::size_t j = 0; j < uniq.size(); ++j)
       if (uniq[j] == p) return static_cast<std::int32_t>(j);
     uniq.push_back(p);
@@ -55,9 +55,9 @@ FacetTargets<3> small_targets(const State& s, const std::vector<TriKey>& tris) {
 // triangle is convex, so its maximum over a lattice piece is at a corner: this
 // is exactly what the engine decides with one target, without building one.
 bool certified_by_one(const State& s, const geom::BoxFace<3>& r, const TriKey& t, double bound) {
-  const auto& A = s.u[static_cast<std::size_t>(t.a)];
-  const auto& B = s.u[static_cast<std::size_t>(t.b)];
-  const auto& C = s.u[static_cast<std::size_t>(t.c)];
+  const auto& A = s.u(t.a);
+  const auto& B = s.u(t.b);
+  const auto& C = s.u(t.c);
   bool ok = true;
   detail::for_each_lattice_piece<3>(r, [&](const geom::BoxFace<3>& q) {
     if (!ok) return;
@@ -92,8 +92,8 @@ bool FidelityWitnesses::certify_entry(const State& s, std::int32_t face, std::ve
   std::vector<std::pair<double, TriKey>> d;
   d.reserve(cand.size());
   for (const auto& t : cand) {
-    const double x = geom::point_triangle_dist2(centre, s.u[static_cast<std::size_t>(t.a)], s.u[static_cast<std::size_t>(t.b)],
-                                                s.u[static_cast<std::size_t>(t.c)]);
+    const double x = geom::point_triangle_dist2(centre, s.u(t.a), s.u(t.b),
+                                                s.u(t.c));
     if (x <= reach * reach) d.emplace_back(x, t);
   }
   if (d.empty()) return false;
@@ -120,8 +120,8 @@ bool FidelityWitnesses::certify_entry(const State& s, std::int32_t face, std::ve
   for (const auto& c : BoxPiece<3>::from(rect).c) {
     double nearest2 = std::numeric_limits<double>::infinity();
     for (const auto& t : w)
-      nearest2 = std::min(nearest2, geom::point_triangle_dist2(c, s.u[static_cast<std::size_t>(t.a)], s.u[static_cast<std::size_t>(t.b)],
-                                                               s.u[static_cast<std::size_t>(t.c)]));
+      nearest2 = std::min(nearest2, geom::point_triangle_dist2(c, s.u(t.a), s.u(t.b),
+                                                               s.u(t.c)));
     if (std::sqrt(nearest2) > limit + 1e-7) return false;
   }
   std::vector<std::pair<BoxPiece<3>, int>> stack;
@@ -145,8 +145,8 @@ bool FidelityWitnesses::nearest_certifies(const State& s, const geom::BoxFace<3>
                                           const std::vector<TriKey>& tl, TriKey& out) const {
   const auto centre = BoxPiece<3>::from(rect).centre();
   auto dist2 = [&](const TriKey& t) {
-    return geom::point_triangle_dist2(centre, s.u[static_cast<std::size_t>(t.a)], s.u[static_cast<std::size_t>(t.b)],
-                                      s.u[static_cast<std::size_t>(t.c)]);
+    return geom::point_triangle_dist2(centre, s.u(t.a), s.u(t.b),
+                                      s.u(t.c));
   };
   const auto [d2, id] = bvh.nearest(centre, [&](std::int32_t t) { return dist2(tl[static_cast<std::size_t>(t)]); });
   if (id < 0 || d2 > h_im_ * h_im_) return false;
@@ -232,9 +232,9 @@ void FidelityWitnesses::setup(const State& s, const std::vector<LabelledFace>& f
     // BVH over this material's triangles to find candidates near each face.
     std::vector<geom::P<3>> lo(tl.size()), hi(tl.size());
     for (std::size_t k = 0; k < tl.size(); ++k) {
-      const auto& a = s.u[static_cast<std::size_t>(tl[k].a)];
-      const auto& b = s.u[static_cast<std::size_t>(tl[k].b)];
-      const auto& c = s.u[static_cast<std::size_t>(tl[k].c)];
+      const auto& a = s.u(tl[k].a);
+      const auto& b = s.u(tl[k].b);
+      const auto& c = s.u(tl[k].c);
       for (int x = 0; x < 3; ++x) lo[k][x] = std::min({a[x], b[x], c[x]}), hi[k][x] = std::max({a[x], b[x], c[x]});
     }
     geom::Bvh<3> bvh;
@@ -303,7 +303,7 @@ bool FidelityWitnesses::mesh_to_image_ok(const State& s, const std::vector<Moved
     for (auto l : ls) {
       if (!is_material(l)) continue;
       SimplexPiece<3> piece;
-      piece.c = {s.u[static_cast<std::size_t>(t.a)], s.u[static_cast<std::size_t>(t.b)], s.u[static_cast<std::size_t>(t.c)]};
+      piece.c = {s.u(t.a), s.u(t.b), s.u(t.c)};
       auto it = image_.find(l);
       if (it == image_.end()) return false;
       Hint& h = hints[static_cast<std::size_t>(l) % hints.size()];

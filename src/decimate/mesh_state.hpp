@@ -38,12 +38,19 @@ inline TriKey tri_key(std::int32_t x, std::int32_t y, std::int32_t z) {
 
 struct State {
   std::vector<L3> pts;     // half-voxel lattice, root-local
-  std::vector<Vec<3>> u;   // u-space
+  std::array<double, 3> u0{};  // u-space of lattice point 0: the root's origin (RootedGrid::to_u)
   std::vector<std::array<std::int32_t, 4>> tets;
   std::vector<std::int32_t> lab;
   std::vector<char> alive;
   VertexLists inc;         // vertex -> tetrahedra (alive or not: filter with `alive`)
 
+  // Point v in u-space: RootedGrid::to_u, exact (halves of small integers),
+  // so computed where it is read (18 MB of stored copies on aal).
+  template <class I>
+  Vec<3> u(I v) const {
+    const L3& p = pts[static_cast<std::size_t>(v)];
+    return {u0[0] + 0.5 * p[0], u0[1] + 0.5 * p[1], u0[2] + 0.5 * p[2]};
+  }
   bool has(std::int32_t t, std::int32_t v) const {
     const auto& c = tets[static_cast<std::size_t>(t)];
     return c[0] == v || c[1] == v || c[2] == v || c[3] == v;
