@@ -44,7 +44,7 @@ TEST(FirstAppearance, NumbersAsOneSerialPassWhateverTheChunksAndBatches) {
   // batches, through chunks and waves of several sizes: every item's number
   // and every new number's first item are those of one pass in order.
   std::mt19937_64 rng(7);
-  for (const auto [chunk, wave] : {std::pair<std::size_t, std::size_t>{1, 1}, {7, 3}, {64, 2}, {1000, 8}, {65536, 8}}) {
+  for (const auto& [chunk, wave] : {std::pair<std::size_t, std::size_t>{1, 1}, {7, 3}, {64, 2}, {1000, 8}, {65536, 8}}) {
     hord::util::FirstAppearance numbering(chunk, wave);
     FlatKeyIndex serial;
     std::size_t count = 0;

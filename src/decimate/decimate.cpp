@@ -240,9 +240,9 @@ struct Decimator {
       changed[static_cast<std::size_t>(x)] = stamp;
       // Edges only appear at b: the reach bounds stay upper bounds.
       const std::int32_t d = linf(b, x);
-      const auto r = static_cast<std::uint8_t>(std::min(d, kFar));
-      reach[static_cast<std::size_t>(b)] = std::max(reach[static_cast<std::size_t>(b)], r);
-      reach[static_cast<std::size_t>(x)] = std::max(reach[static_cast<std::size_t>(x)], r);
+      const auto rd = static_cast<std::uint8_t>(std::min(d, kFar));
+      reach[static_cast<std::size_t>(b)] = std::max(reach[static_cast<std::size_t>(b)], rd);
+      reach[static_cast<std::size_t>(x)] = std::max(reach[static_cast<std::size_t>(x)], rd);
     }
     w.lap(10);
     return kAccepted;
