@@ -1379,7 +1379,7 @@ bool no_fold_by_angle_sums(const State& s, std::int32_t a, std::int32_t b, const
       std::vector<std::int32_t> o;
       for (auto v : c)
         if (v != p && v != q) o.push_back(v);
-      const auto &P = s.u(p), &Q = s.u(q);
+      const auto P = s.u(p), Q = s.u(q);
       std::array<double, 3> e{}, w0{}, w1{};
       for (int k = 0; k < 3; ++k) e[k] = Q[k] - P[k];
       auto perp = [&](std::int32_t v, std::array<double, 3>& x) {
@@ -1685,7 +1685,7 @@ TEST(Decimation, LabelledFacesListsEachFaceBetweenLabelsOnceInKeyOrder) {
 
 namespace {
 P3 U(const State& s, std::int32_t v) {
-  const auto& u = s.u(v);
+  const auto u = s.u(v);
   return {u[0], u[1], u[2]};
 }
 

@@ -253,8 +253,8 @@ void pairs_around(const State& s, std::int32_t a, std::int32_t b, std::int32_t p
 // The total dihedral angle around (p, q) of the tetrahedra `pairs`, in
 // floating point, for irregular stars (see no_fold).
 double angle_sum(const State& s, std::int32_t p, std::int32_t q, const std::vector<std::array<std::int32_t, 2>>& pairs) {
-  const auto& P = s.u(p);
-  const auto& Q = s.u(q);
+  const auto P = s.u(p);
+  const auto Q = s.u(q);
   const auto e = geom::sub<3>(Q, P);
   auto perp = [&](std::int32_t v) {
     auto x = geom::sub<3>(s.u(v), P);

@@ -36,7 +36,7 @@ FacetTargets<3> small_targets(const State& s, const std::vector<TriKey>& tris) {
   std::vector<std::int32_t> ids;
   // Shared vertices must share ids for coplanar partners: merge by position.
   auto id = [&](std::int32_t v) {
-    const auto& p = s.u(v);
+    const auto p = s.u(v);
     for (std::size_t j = 0; j < uniq.size(); ++j)
       if (uniq[j] == p) return static_cast<std::int32_t>(j);
     uniq.push_back(p);
@@ -55,9 +55,9 @@ FacetTargets<3> small_targets(const State& s, const std::vector<TriKey>& tris) {
 // triangle is convex, so its maximum over a lattice piece is at a corner: this
 // is exactly what the engine decides with one target, without building one.
 bool certified_by_one(const State& s, const geom::BoxFace<3>& r, const TriKey& t, double bound) {
-  const auto& A = s.u(t.a);
-  const auto& B = s.u(t.b);
-  const auto& C = s.u(t.c);
+  const auto A = s.u(t.a);
+  const auto B = s.u(t.b);
+  const auto C = s.u(t.c);
   bool ok = true;
   detail::for_each_lattice_piece<3>(r, [&](const geom::BoxFace<3>& q) {
     if (!ok) return;
@@ -232,9 +232,9 @@ void FidelityWitnesses::setup(const State& s, const std::vector<LabelledFace>& f
     // BVH over this material's triangles to find candidates near each face.
     std::vector<geom::P<3>> lo(tl.size()), hi(tl.size());
     for (std::size_t k = 0; k < tl.size(); ++k) {
-      const auto& a = s.u(tl[k].a);
-      const auto& b = s.u(tl[k].b);
-      const auto& c = s.u(tl[k].c);
+      const auto a = s.u(tl[k].a);
+      const auto b = s.u(tl[k].b);
+      const auto c = s.u(tl[k].c);
       for (int x = 0; x < 3; ++x) lo[k][x] = std::min({a[x], b[x], c[x]}), hi[k][x] = std::max({a[x], b[x], c[x]});
     }
     geom::Bvh<3> bvh;
