@@ -7,6 +7,7 @@
 #include <algorithm>
 
 #include "hord/mesh_adjacency.hpp"
+#include "util/concatenate.hpp"
 
 namespace hord::detail {
 
@@ -92,8 +93,7 @@ std::vector<ImageFace<D>> image_faces(const IsoGrid<D>& g, const std::vector<Lab
       }
     }
   });
-  std::vector<ImageFace<D>> faces;
-  local.combine_each([&](std::vector<ImageFace<D>>& f) { faces.insert(faces.end(), f.begin(), f.end()); });
+  std::vector<ImageFace<D>> faces = util::concatenate(local);
   // Deterministic order regardless of thread scheduling (a total order on
   // faces: any sort gives the same result).
   tbb::parallel_sort(faces.begin(), faces.end(), [](const ImageFace<D>& x, const ImageFace<D>& y) {

@@ -12,6 +12,7 @@
 #include "check/complex_invariants.hpp"
 #include "check/pixel_invariants.hpp"
 #include "surface/disk_test.hpp"
+#include "util/concatenate.hpp"
 
 namespace hord::surface {
 
@@ -929,8 +930,7 @@ Analysis update_analysis(const LinearTree<3>& before, Analysis&& an, const Linea
           if (fresh_leaf(f.below) || fresh_leaf(f.above)) out.push_back(f);
       }
     });
-    std::vector<MinFace<3>> extra;
-    local.combine_each([&](std::vector<MinFace<3>>& f) { extra.insert(extra.end(), f.begin(), f.end()); });
+    std::vector<MinFace<3>> extra = util::concatenate(local);
     std::sort(extra.begin(), extra.end(), by_axis_anchor<MinFace<3>>);
     merge_in(an.faces, an.face_info, redo_face, extra, by_axis_anchor<MinFace<3>>);
   }
@@ -960,8 +960,7 @@ Analysis update_analysis(const LinearTree<3>& before, Analysis&& an, const Linea
           if (std::any_of(e.around.begin(), e.around.end(), fresh_leaf)) out.push_back(e);
       }
     });
-    std::vector<MinEdge> extra;
-    local.combine_each([&](std::vector<MinEdge>& e) { extra.insert(extra.end(), e.begin(), e.end()); });
+    std::vector<MinEdge> extra = util::concatenate(local);
     std::sort(extra.begin(), extra.end(), by_axis_anchor<MinEdge>);
     merge_in(an.edges, an.edge_info, redo_edge, extra, by_axis_anchor<MinEdge>);
   }

@@ -6,6 +6,7 @@
 
 #include <algorithm>
 
+#include "util/concatenate.hpp"
 namespace hord::surface {
 
 template <int D>
@@ -40,15 +41,7 @@ std::vector<MinFace<D>> minimal_faces(const LinearTree<D>& t) {
     auto& out = local.local();
     for (std::size_t i = r.begin(); i != r.end(); ++i) owned_min_faces(t, i, out);
   });
-  // Concatenated into one exact allocation, each thread's freed once copied.
-  std::size_t n = 0;
-  local.combine_each([&](const std::vector<MinFace<D>>& f) { n += f.size(); });
-  std::vector<MinFace<D>> faces;
-  faces.reserve(n);
-  local.combine_each([&](std::vector<MinFace<D>>& f) {
-    faces.insert(faces.end(), f.begin(), f.end());
-    f = {};
-  });
+  std::vector<MinFace<D>> faces = util::concatenate(local);
   tbb::parallel_sort(faces.begin(), faces.end(), [](const MinFace<D>& x, const MinFace<D>& y) {
     if (x.axis != y.axis) return x.axis < y.axis;
     return x.anchor < y.anchor;
@@ -99,14 +92,7 @@ std::vector<MinEdge> minimal_edges(const LinearTree<3>& t) {
     auto& out = local.local();
     for (std::size_t i = r.begin(); i != r.end(); ++i) owned_min_edges(t, i, out);
   });
-  std::size_t n = 0;
-  local.combine_each([&](const std::vector<MinEdge>& e) { n += e.size(); });
-  std::vector<MinEdge> edges;
-  edges.reserve(n);
-  local.combine_each([&](std::vector<MinEdge>& e) {
-    edges.insert(edges.end(), e.begin(), e.end());
-    e = {};
-  });
+  std::vector<MinEdge> edges = util::concatenate(local);
   tbb::parallel_sort(edges.begin(), edges.end(), [](const MinEdge& x, const MinEdge& y) {
     if (x.axis != y.axis) return x.axis < y.axis;
     return x.anchor < y.anchor;
