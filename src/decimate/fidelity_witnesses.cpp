@@ -22,6 +22,11 @@ using detail::engine::SimplexPiece;
 
 namespace {
 
+// Squared distance from q to the mesh triangle t (u-space).
+double tri_dist2(const State& s, const Vec<3>& q, const TriKey& t) {
+  return geom::point_triangle_dist2(q, s.u(t.a), s.u(t.b), s.u(t.c));
+}
+
 std::vector<std::array<std::int64_t, 3>> ipoints_of(const std::vector<Vec<3>>& pts) {
   std::vector<std::array<std::int64_t, 3>> ip(pts.size());
   for (std::size_t i = 0; i < pts.size(); ++i)
@@ -92,8 +97,7 @@ bool FidelityWitnesses::certify_entry(const State& s, std::int32_t face, std::ve
   std::vector<std::pair<double, TriKey>> d;
   d.reserve(cand.size());
   for (const auto& t : cand) {
-    const double x = geom::point_triangle_dist2(centre, s.u(t.a), s.u(t.b),
-                                                s.u(t.c));
+    const double x = tri_dist2(s, centre, t);
     if (x <= reach * reach) d.emplace_back(x, t);
   }
   if (d.empty()) return false;
@@ -120,8 +124,7 @@ bool FidelityWitnesses::certify_entry(const State& s, std::int32_t face, std::ve
   for (const auto& c : BoxPiece<3>::from(rect).c) {
     double nearest2 = std::numeric_limits<double>::infinity();
     for (const auto& t : w)
-      nearest2 = std::min(nearest2, geom::point_triangle_dist2(c, s.u(t.a), s.u(t.b),
-                                                               s.u(t.c)));
+      nearest2 = std::min(nearest2, tri_dist2(s, c, t));
     if (std::sqrt(nearest2) > limit + 1e-7) return false;
   }
   std::vector<std::pair<BoxPiece<3>, int>> stack;
@@ -145,8 +148,7 @@ bool FidelityWitnesses::nearest_certifies(const State& s, const geom::BoxFace<3>
                                           const std::vector<TriKey>& tl, TriKey& out) const {
   const auto centre = BoxPiece<3>::from(rect).centre();
   auto dist2 = [&](const TriKey& t) {
-    return geom::point_triangle_dist2(centre, s.u(t.a), s.u(t.b),
-                                      s.u(t.c));
+    return tri_dist2(s, centre, t);
   };
   const auto [d2, id] = bvh.nearest(centre, [&](std::int32_t t) { return dist2(tl[static_cast<std::size_t>(t)]); });
   if (id < 0 || d2 > h_im_ * h_im_) return false;
