@@ -1970,6 +1970,154 @@ TEST(FidelityWitnesses, ImageToMeshAnswersTheSameWhicheverEntryIsTriedFirst) {
   EXPECT_GT(hinted_refusals, 20);
 }
 
+namespace {
+// The faces of material l in a reference, by (axis, cell).
+std::map<std::pair<int, std::array<std::int64_t, 3>>, std::int32_t> faces_by_cell(const detail::FidelityReference<3>& ref, Label l) {
+  std::map<std::pair<int, std::array<std::int64_t, 3>>, std::int32_t> out;
+  for (std::size_t i = 0; i < ref.faces.size(); ++i)
+    if (ref.faces[i].below == l || ref.faces[i].above == l)
+      out[{ref.faces[i].axis, {ref.faces[i].p[0], ref.faces[i].p[1], ref.faces[i].p[2]}}] = static_cast<std::int32_t>(i);
+  return out;
+}
+}  // namespace
+
+TEST(FidelityWitnesses, WitnessUnitsHoldEachFaceOnceAndBlockOnlyWholeBlocksTheBoundCanHold) {
+  // Against a brute force over each material's faces: every face is in
+  // exactly one unit; a face is in a block exactly when the aligned 2 x 2
+  // block around it is all the material's faces and h(I,M) is at least twice
+  // the longer side of the faces (anisotropic scales: only the faces whose
+  // two sides are short enough).
+  const std::vector<Image3> images = {box_image(16, 4, 12), blocky_random_image(3, 16, 2), blocky_random_image(4, 12, 1)};
+  std::size_t blocks_seen = 0;
+  for (std::size_t im = 0; im < images.size(); ++im) {
+    const IsoGrid<3> iso = make_iso_grid(images[im]);
+    const auto ref = detail::fidelity_reference(iso, 0, true);
+    for (Label l = 1; l <= 3; ++l) {
+      const auto by_cell = faces_by_cell(ref, l);
+      if (by_cell.empty()) continue;
+      std::vector<std::int32_t> ids;
+      for (std::size_t i = 0; i < ref.faces.size(); ++i)
+        if (ref.faces[i].below == l || ref.faces[i].above == l) ids.push_back(static_cast<std::int32_t>(i));
+      detail::engine::FaceTargets<3> T;
+      T.build(ref.faces, ids, ref.grid.dims, ref.scale, &ref.grid, l, 0);
+      for (const Vec<3> scale : {Vec<3>{1, 1, 1}, Vec<3>{1, 1, 2}})
+        for (double h : {1.0, 2.0, 3.9}) {
+          const auto units = witness_units(ref.faces, ids, T, scale, h);
+          std::map<std::int32_t, int> seen;
+          for (const auto& u : units) {
+            ASSERT_TRUE(u.span == 1 || u.span == 2);
+            for (int k = 0; k < (u.span == 2 ? 4 : 1); ++k) {
+              ASSERT_GE(u.faces[static_cast<std::size_t>(k)], 0);
+              ++seen[u.faces[static_cast<std::size_t>(k)]];
+            }
+            if (u.span == 1) continue;
+            ++blocks_seen;
+            const auto& f0 = ref.faces[static_cast<std::size_t>(u.faces[0])];
+            const int a = f0.axis, b = (a + 1) % 3, c = (a + 2) % 3;
+            EXPECT_EQ(f0.p[b] % 2, 0);
+            EXPECT_EQ(f0.p[c] % 2, 0);
+            for (int k = 0; k < 4; ++k) {
+              const auto& f = ref.faces[static_cast<std::size_t>(u.faces[static_cast<std::size_t>(k)])];
+              EXPECT_EQ(f.axis, a);
+              EXPECT_EQ(f.p[a], f0.p[a]);
+              EXPECT_EQ(f.p[b], f0.p[b] + (k & 1));
+              EXPECT_EQ(f.p[c], f0.p[c] + (k >> 1));
+            }
+          }
+          ASSERT_EQ(seen.size(), ids.size());
+          for (const auto& [id, n] : seen) EXPECT_EQ(n, 1) << "face " << id;
+          // Which faces are in blocks, by brute force.
+          std::map<std::int32_t, bool> in_block;
+          for (const auto& u : units)
+            for (int k = 0; k < (u.span == 2 ? 4 : 1); ++k) in_block[u.faces[static_cast<std::size_t>(k)]] = u.span == 2;
+          for (const auto& [key, id] : by_cell) {
+            const int a = key.first, b = (a + 1) % 3, c = (a + 2) % 3;
+            auto q = key.second;
+            q[static_cast<std::size_t>(b)] -= q[static_cast<std::size_t>(b)] % 2, q[static_cast<std::size_t>(c)] -= q[static_cast<std::size_t>(c)] % 2;
+            bool whole = h >= 2 * std::max(scale[b], scale[c]);
+            for (int k = 0; k < 4; ++k) {
+              auto r = q;
+              r[static_cast<std::size_t>(b)] += k & 1, r[static_cast<std::size_t>(c)] += k >> 1;
+              whole &= by_cell.count({a, r}) > 0;
+            }
+            EXPECT_EQ(in_block[id], whole) << "image " << im << " label " << l << " h " << h << " face " << id;
+          }
+        }
+    }
+  }
+  EXPECT_GT(blocks_seen, 100u);
+}
+
+TEST(FidelityWitnesses, EveryFaceLiesInAnEntryItsWitnessesCertifyOrItsTrianglesAreFrozen) {
+  // At h(I,M) = 2 entries cover blocks of four faces. Every face of every
+  // material lies in the rectangle of one entry of that material, whose
+  // witnesses hold every point of the rectangle within the bound (sampled on
+  // a grid of each face, brute force), or else every triangle of the
+  // material near the face has its vertices frozen (setup's fallback).
+  // (On the torus some whole blocks are not certified by one triangle of the
+  // fill: their faces are certified one by one; none on 117 random images.)
+  std::size_t blocks = 0;
+  for (const Image3& im : {box_image(16, 4, 12), blocky_random_image(3, 16, 2), std::get<Image3>(make_phantom("torus", 28).value())}) {
+    auto f = fill_image(im, 2.0);
+    const State& s = *f->s;
+    const auto& ref = f->rf.reference;
+    FidelityWitnesses fw;
+    fw.setup(s, ref, 2.0, 2.0, 0);
+    const auto tris = interface_triangles(s);
+    std::size_t covered = 0;
+    std::vector<std::map<std::int32_t, std::int32_t>> entry_of(4);  // per material: face -> entry
+    for (std::int32_t id = 0; id < static_cast<std::int32_t>(fw.entries()); ++id) {
+      const WitnessEntry& e = fw.entry(id);
+      blocks += e.span == 2;
+      const auto rect = fw.entry_rect(e.face, e.span);
+      const auto& f0 = ref.faces[static_cast<std::size_t>(e.face)];
+      for (std::size_t i = 0; i < ref.faces.size(); ++i) {
+        const auto& g = ref.faces[i];
+        if ((g.below != e.material && g.above != e.material) || g.axis != f0.axis || g.p[g.axis] != f0.p[f0.axis]) continue;
+        const auto r = ref.rect(g);
+        bool inside = true;
+        for (int x = 0; x < 3; ++x) inside &= r.lo[x] >= rect.lo[x] && r.hi[x] <= rect.hi[x];
+        if (!inside) continue;
+        EXPECT_EQ(entry_of[static_cast<std::size_t>(e.material)].count(static_cast<std::int32_t>(i)), 0u) << "face in two entries";
+        entry_of[static_cast<std::size_t>(e.material)][static_cast<std::int32_t>(i)] = id;
+        // Sampled points of the face within the bound of the entry's witnesses.
+        for (int u = 0; u <= 4; ++u)
+          for (int v = 0; v <= 4; ++v) {
+            P3 p{};
+            const int b = (g.axis + 1) % 3, c = (g.axis + 2) % 3;
+            p[static_cast<std::size_t>(g.axis)] = r.c;
+            p[static_cast<std::size_t>(b)] = r.lo[b] + (r.hi[b] - r.lo[b]) * u / 4;
+            p[static_cast<std::size_t>(c)] = r.lo[c] + (r.hi[c] - r.lo[c]) * v / 4;
+            double d = 1e300;
+            for (int k = 0; k < e.n; ++k) {
+              const auto& w = e.w[static_cast<std::size_t>(k)];
+              d = std::min(d, dist_point_triangle(p, U(s, w.a), U(s, w.b), U(s, w.c)));
+            }
+            EXPECT_LE(d, 2.0 + 1e-9) << "entry " << id;
+          }
+      }
+    }
+    for (std::size_t i = 0; i < ref.faces.size(); ++i)
+      for (Label l : {ref.faces[i].below, ref.faces[i].above}) {
+        if (l == 0) continue;
+        if (entry_of[l].count(static_cast<std::int32_t>(i))) {
+          ++covered;
+          continue;
+        }
+        const auto r = ref.rect(ref.faces[i]);
+        P3 centre{};
+        for (int x = 0; x < 3; ++x) centre[static_cast<std::size_t>(x)] = (r.lo[x] + r.hi[x]) / 2;
+        for (const auto& m : tris) {
+          if (m.labels[0] != l && m.labels[1] != l) continue;
+          if (dist_point_triangle(centre, U(s, m.t.a), U(s, m.t.b), U(s, m.t.c)) > 2.0) continue;
+          EXPECT_TRUE(fw.frozen(m.t.a) && fw.frozen(m.t.b) && fw.frozen(m.t.c)) << "face " << i << " of " << l << " uncovered";
+        }
+      }
+    EXPECT_GT(covered, 0u);
+  }
+  EXPECT_GT(blocks, 10u);
+}
+
 // ===========================================================================
 // single_manifold: single_manifold, LeafMemberships
 

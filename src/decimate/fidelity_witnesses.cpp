@@ -9,6 +9,7 @@
 #include <limits>
 #include <cstdio>
 #include <cstdlib>
+#include <unordered_map>
 
 #include "check/validity.hpp"
 #include "geometry/bvh.hpp"
@@ -78,6 +79,36 @@ bool certified_by_one(const State& s, const geom::BoxFace<3>& r, const TriKey& t
 
 }  // namespace
 
+std::vector<WitnessUnit> witness_units(const std::vector<detail::ImageFace<3>>& faces, const std::vector<std::int32_t>& ids,
+                                       const detail::engine::FaceTargets<3>& T, const Vec<3>& scale, double h_im) {
+  std::vector<WitnessUnit> units;
+  std::unordered_map<std::uint64_t, std::size_t> block_unit;
+  for (auto id : ids) {
+    const auto& f = faces[static_cast<std::size_t>(id)];
+    const int a = f.axis, b = (a + 1) % 3, c = (a + 2) % 3;
+    IVec<3> q = f.p;
+    q[b] -= q[b] & 1, q[c] -= q[c] & 1;
+    // Only where one triangle of the fill (a voxel or less across) can be
+    // within the bound of a whole block: blocks certified by more than one
+    // triangle are split (certify in setup), and at h(I,M) = 1 voxel every
+    // block of aal was, at twice the setup's cost.
+    bool whole = h_im >= 2 * std::max(scale[b], scale[c]);
+    for (int k = 0; k < 4 && whole; ++k) {
+      IVec<3> r = q;
+      r[b] += k & 1, r[c] += k >> 1;
+      whole = T.member(a, r);
+    }
+    if (!whole) {
+      units.push_back({{id, -1, -1, -1}, 1});
+      continue;
+    }
+    const auto [it, fresh] = block_unit.try_emplace(T.key(a, q), units.size());
+    if (fresh) units.push_back({{-1, -1, -1, -1}, 2});
+    units[it->second].faces[static_cast<std::size_t>((f.p[b] - q[b]) + 2 * (f.p[c] - q[c]))] = id;
+  }
+  return units;
+}
+
 std::size_t FidelityWitnesses::bytes() const {
   std::size_t b = entries_.capacity() * sizeof(WitnessEntry) + entries_of_.bytes() + frozen_.capacity();
   for (const auto& [l, t] : image_)
@@ -86,14 +117,26 @@ std::size_t FidelityWitnesses::bytes() const {
   return b;
 }
 
-// Keeps the witnesses that can matter (within bound + diameter of the face),
-// nearest first, at most kWitnesses; true if a prefix of 1, 2 or all of them
-// certifies the face (the shortest: fewer witnesses, fewer re-certifications).
-bool FidelityWitnesses::certify_entry(const State& s, std::int32_t face, std::vector<TriKey>& cand,
+geom::BoxFace<3> FidelityWitnesses::entry_rect(std::int32_t face, int span) const {
+  const auto& f = ref_->faces[static_cast<std::size_t>(face)];
+  geom::BoxFace<3> r = ref_->rect(f);
+  for (int b = 0; b < 3; ++b)
+    if (b != f.axis) r.hi[b] = static_cast<double>(f.p[b] + span) * ref_->scale[b];
+  return r;
+}
+
+// Keeps the witnesses that can matter (within bound + diameter of the
+// entry's faces), nearest first, at most kWitnesses; true if a prefix of 1, 2
+// or all of them certifies the faces (the shortest: fewer witnesses, fewer
+// re-certifications).
+
+bool FidelityWitnesses::certify_entry(const State& s, std::int32_t face, int span, std::vector<TriKey>& cand,
                                       std::array<TriKey, kWitnesses>& out, std::int8_t& n) const {
-  const auto rect = ref_->rect(ref_->faces[static_cast<std::size_t>(face)]);
+  const auto rect = entry_rect(face, span);
   const auto centre = BoxPiece<3>::from(rect).centre();
-  const double reach = h_im_ + ref_->face_diameter() + 1e-9;
+  // Triangles farther than the bound plus the block's diameter from its
+  // centre cannot certify any point of it.
+  const double reach = h_im_ + span * ref_->face_diameter() + 1e-9;
   std::vector<std::pair<double, TriKey>> d;
   d.reserve(cand.size());
   for (const auto& t : cand) {
@@ -221,10 +264,18 @@ void FidelityWitnesses::setup(const State& s, const std::vector<LabelledFace>& f
   const double t2 = clock();
   entries_of_.init(s.pts.size());
   frozen_.assign(s.pts.size(), 0);
+  // One certificate per unit: a block of 2 x 2 faces of the material where
+  // there is one (witness_units), else a face. A block its witnesses do not
+  // certify is certified face by face, as every face was before blocks.
+  struct Certified {
+    WitnessEntry e;
+    bool ok = false;
+    std::vector<TriKey> fallback;  // a face no small witness set certifies: the triangles it needs
+  };
   struct Result {
-    std::vector<WitnessEntry> local;
-    std::vector<char> ok;
-    std::vector<std::vector<TriKey>> fallback;
+    std::vector<WitnessUnit> units;
+    std::vector<Certified> cert;                  // per unit
+    std::vector<std::vector<Certified>> faces;    // per unit: its faces', when a block failed
   };
   std::vector<Result> results(mats.size());
   tbb::parallel_for(std::size_t(0), mats.size(), [&](std::size_t m) {
@@ -241,44 +292,57 @@ void FidelityWitnesses::setup(const State& s, const std::vector<LabelledFace>& f
     }
     geom::Bvh<3> bvh;
     bvh.build(lo, hi);
-    auto& R = results[m];
-    R.local.resize(ids.size());
-    R.ok.assign(ids.size(), 0);
-    R.fallback.resize(ids.size());
-    tbb::parallel_for(std::size_t(0), ids.size(), [&](std::size_t k) {
-      const auto rect = ref.rect(ref.faces[static_cast<std::size_t>(ids[k])]);
-      WitnessEntry e{l, ids[k], {}, 0};
-      if (nearest_certifies(s, rect, bvh, tl, e.w[0])) {
-        e.n = 1;
-        R.ok[k] = 1;
-        R.local[k] = e;
-        return;
+    auto certify = [&](std::int32_t face, int span) {
+      Certified out;
+      const auto rect = entry_rect(face, span);
+      out.e = WitnessEntry{l, face, {}, 0, static_cast<std::uint8_t>(span)};
+      if (nearest_certifies(s, rect, bvh, tl, out.e.w[0])) {
+        out.e.n = 1;
+        out.ok = true;
+        return out;
       }
       geom::P<3> qlo = rect.lo, qhi = rect.hi;
       for (int x = 0; x < 3; ++x) qlo[x] -= h_im + 1e-9, qhi[x] += h_im + 1e-9;
       std::vector<TriKey> cand;
       bvh.overlapping(qlo, qhi, [&](std::int32_t t) { cand.push_back(tl[static_cast<std::size_t>(t)]); });
-      R.ok[k] = certify_entry(s, ids[k], cand, e.w, e.n);
-      R.local[k] = e;
-      if (!R.ok[k]) R.fallback[k] = std::move(cand);
+      out.ok = certify_entry(s, face, span, cand, out.e.w, out.e.n) && (span == 1 || out.e.n == 1);
+      if (!out.ok && span == 1) out.fallback = std::move(cand);
+      return out;
+    };
+    auto& R = results[m];
+    R.units = witness_units(ref.faces, ids, *targets[m], ref.scale, h_im);
+    R.cert.resize(R.units.size());
+    R.faces.resize(R.units.size());
+    tbb::parallel_for(std::size_t(0), R.units.size(), [&](std::size_t k) {
+      const WitnessUnit& u = R.units[k];
+      R.cert[k] = certify(u.faces[0], u.span);
+      if (R.cert[k].ok || u.span == 1) return;
+      for (auto f : u.faces) R.faces[k].push_back(certify(f, 1));
     });
   });
   const double t3 = clock();
   std::size_t certified = 0;
-  for (const auto& R : results) certified += static_cast<std::size_t>(std::count(R.ok.begin(), R.ok.end(), 1));
+  for (const auto& R : results)
+    for (std::size_t k = 0; k < R.units.size(); ++k) {
+      certified += R.cert[k].ok;
+      for (const auto& c : R.faces[k]) certified += c.ok;
+    }
   entries_.reserve(certified);
-  for (std::size_t m = 0; m < mats.size(); ++m) {
-    auto& R = results[m];
-    for (std::size_t k = 0; k < R.local.size(); ++k) {
-      if (!R.ok[k]) {
-        // Certified only by many triangles: keep them all still.
-        for (const auto& t : R.fallback[k])
-          frozen_[static_cast<std::size_t>(t.a)] = frozen_[static_cast<std::size_t>(t.b)] = frozen_[static_cast<std::size_t>(t.c)] = 1;
-        continue;
-      }
-      const auto id = static_cast<std::int32_t>(entries_.size());
-      entries_.push_back(R.local[k]);
-      add_refs(id);
+  auto keep = [&](const Certified& c) {
+    if (!c.ok) {
+      // Certified only by many triangles: keep them all still.
+      for (const auto& t : c.fallback)
+        frozen_[static_cast<std::size_t>(t.a)] = frozen_[static_cast<std::size_t>(t.b)] = frozen_[static_cast<std::size_t>(t.c)] = 1;
+      return;
+    }
+    const auto id = static_cast<std::int32_t>(entries_.size());
+    entries_.push_back(c.e);
+    add_refs(id);
+  };
+  for (auto& R : results) {
+    for (std::size_t k = 0; k < R.units.size(); ++k) {
+      if (R.cert[k].ok || R.units[k].span == 1) keep(R.cert[k]);
+      for (const auto& c : R.faces[k]) keep(c);
     }
     R = {};
   }
@@ -374,7 +438,7 @@ Tri FidelityWitnesses::image_to_mesh(const State& s, std::int32_t a, const Star&
     const auto& shared = around_b(e.material);
     cand.insert(cand.end(), shared.begin(), shared.end());
     ne = e;
-    return certify_entry(s, e.face, cand, ne.w, ne.n);
+    return certify_entry(s, e.face, e.span, cand, ne.w, ne.n);
   };
   std::size_t first = 0;  // where the remembered entry was: it is certified first
   if (failed && *failed >= 0) {

@@ -24,11 +24,16 @@ namespace hord::decimate {
 
 constexpr int kWitnesses = 6;  // triangles remembered per reference face
 
+// The reference faces of one entry: `face` alone (span 1), or the aligned
+// block of span x span faces in its plane whose lowest one it is, when every
+// one of them is a face of the material (one certificate for all of them:
+// on an image upsampled 2x every native face is such a block of four).
 struct WitnessEntry {
   std::int32_t material;
   std::int32_t face;  // index into the reference's faces
   std::array<TriKey, kWitnesses> w;
   std::int8_t n;
+  std::uint8_t span = 1;
 };
 
 // A boundary triangle (b, x, y) after the collapse, with its two labels.
@@ -36,6 +41,23 @@ struct MovedTriangle {
   TriKey t;
   std::array<std::int32_t, 2> labels;
 };
+
+// A unit of witness entries: the aligned block of 2 x 2 reference faces of a
+// material in one plane whose lowest face is faces[0] (span 2; faces at the
+// offsets (0,0), (1,0), (0,1), (1,1) along the plane's axes a + 1, a + 2),
+// or one face (span 1, faces[0]).
+struct WitnessUnit {
+  std::array<std::int32_t, 4> faces{-1, -1, -1, -1};
+  int span = 1;
+};
+
+// The units of one material's faces `ids` (indices into `faces`), ordered by
+// their first face in `ids`: each face in exactly one. A face whose aligned
+// block of four is all the material's (`T.member`) is in that block's unit
+// when the bound can hold a block (h_im >= twice the faces' longer side in
+// u-space, `scale`); any other face is a unit of its own.
+std::vector<WitnessUnit> witness_units(const std::vector<detail::ImageFace<3>>& faces, const std::vector<std::int32_t>& ids,
+                                       const detail::engine::FaceTargets<3>& T, const Vec<3>& scale, double h_im);
 
 class FidelityWitnesses {
  public:
@@ -68,10 +90,12 @@ class FidelityWitnesses {
     return {entries_of_.begin(static_cast<std::size_t>(v)), entries_of_.end(static_cast<std::size_t>(v))};
   }
   std::size_t bytes() const;
+  // The u-space rectangle of the faces of an entry (face, span).
+  geom::BoxFace<3> entry_rect(std::int32_t face, int span) const;
 
  private:
   bool is_material(std::int32_t l) const { return l != kOutside && l != static_cast<std::int32_t>(background_); }
-  bool certify_entry(const State& s, std::int32_t face, std::vector<TriKey>& cand, std::array<TriKey, kWitnesses>& out,
+  bool certify_entry(const State& s, std::int32_t face, int span, std::vector<TriKey>& cand, std::array<TriKey, kWitnesses>& out,
                      std::int8_t& n) const;
   bool nearest_certifies(const State& s, const geom::BoxFace<3>& rect, const geom::Bvh<3>& bvh, const std::vector<TriKey>& tl,
                          TriKey& out) const;
