@@ -454,6 +454,94 @@ TEST(CheckFidelity, BracketIsTightOnSlantedMeshes) {
   }
 }
 
+namespace {
+double point_triangle_distance(const Vec<3>& p, const Vec<3>& a, const Vec<3>& b, const Vec<3>& c) {
+  // The nearest of the plane projection (if inside) and the three edges.
+  auto sub = [](const Vec<3>& x, const Vec<3>& y) { return Vec<3>{x[0] - y[0], x[1] - y[1], x[2] - y[2]}; };
+  auto dot = [](const Vec<3>& x, const Vec<3>& y) { return x[0] * y[0] + x[1] * y[1] + x[2] * y[2]; };
+  auto seg = [&](const Vec<3>& x, const Vec<3>& y) {
+    const auto d = sub(y, x), w = sub(p, x);
+    const double t = std::clamp(dot(w, d) / dot(d, d), 0.0, 1.0);
+    const Vec<3> q{x[0] + t * d[0], x[1] + t * d[1], x[2] + t * d[2]};
+    const auto e = sub(p, q);
+    return std::sqrt(dot(e, e));
+  };
+  double best = std::min({seg(a, b), seg(b, c), seg(c, a)});
+  const auto u = sub(b, a), v = sub(c, a), w = sub(p, a);
+  const double uu = dot(u, u), uv = dot(u, v), vv = dot(v, v), wu = dot(w, u), wv = dot(w, v), det = uu * vv - uv * uv;
+  if (det > 0) {
+    const double s = (vv * wu - uv * wv) / det, t = (uu * wv - uv * wu) / det;
+    if (s >= 0 && t >= 0 && s + t <= 1) {
+      const Vec<3> q{a[0] + s * u[0] + t * v[0], a[1] + s * u[1] + t * v[1], a[2] + s * u[2] + t * v[2]};
+      const auto e = sub(p, q);
+      best = std::min(best, std::sqrt(dot(e, e)));
+    }
+  }
+  return best;
+}
+}  // namespace
+
+TEST(CheckFidelity, ImageToMeshBracketHoldsTheSampledMaximumOverFaceBlocks) {
+  // The sources of h(I,M) are aligned blocks of 2 x 2 voxel faces where the
+  // material has them (one piece each). On a box whose voxel mesh is bent
+  // unevenly, every sampled point of every voxel face of the box lies within
+  // the reported hi of the mesh boundary (brute force over the boundary
+  // triangles), and lo is at most the largest sampled distance plus the
+  // sampling's reach: a block that covered fewer faces than it stands for
+  // would report a smaller hi than a face's points reach.
+  LabelImage<3> im;
+  im.dims = {14, 14, 14};
+  im.labels.assign(14 * 14 * 14, 0);
+  for (int z = 3; z < 11; ++z)
+    for (int y = 3; y < 11; ++y)
+      for (int x = 3; x < 11; ++x) im.labels[static_cast<std::size_t>(x + 14 * (y + 14 * z))] = 1;
+  auto mesh = test::voxel_mesh(im);
+  // A bump above the voxel (7, 7) of the faces normal to z: the farthest
+  // face points are in the face of that voxel, the last of its block.
+  for (auto& p : mesh.points) p[2] += 0.6 * std::exp(-((p[0] - 7) * (p[0] - 7) + (p[1] - 7) * (p[1] - 7)) / 1.5);
+  CheckOptions o = strict(1.0, 1.0);
+  o.tolerance = 0.005;
+  const auto r = check_mesh(im, mesh, o);
+  ASSERT_EQ(r.fidelity.materials.size(), 1u);
+  const auto& m = r.fidelity.materials[0];
+  // The mesh's boundary triangles: faces of one cell only.
+  std::map<std::array<std::int32_t, 3>, int> count;
+  for (const auto& c : mesh.cells)
+    for (int k = 0; k < 4; ++k) {
+      std::array<std::int32_t, 3> f{};
+      for (int j = 0, n = 0; j < 4; ++j)
+        if (j != k) f[static_cast<std::size_t>(n++)] = c[static_cast<std::size_t>(j)];
+      std::sort(f.begin(), f.end());
+      ++count[f];
+    }
+  std::vector<std::array<std::int32_t, 3>> boundary;
+  for (const auto& [f, n] : count)
+    if (n == 1) boundary.push_back(f);
+  ASSERT_FALSE(boundary.empty());
+  // Voxel faces of the box in world coordinates (voxel i spans i +- 1/2), 5 x 5 samples each.
+  double sampled = 0;
+  for (int a = 0; a < 3; ++a)
+    for (double plane : {2.5, 10.5})
+      for (int i = 3; i < 11; ++i)
+        for (int j = 3; j < 11; ++j)
+          for (int u = 0; u <= 4; ++u)
+            for (int v = 0; v <= 4; ++v) {
+              Vec<3> q{};
+              q[static_cast<std::size_t>(a)] = plane;
+              q[static_cast<std::size_t>((a + 1) % 3)] = i - 0.5 + u / 4.0;
+              q[static_cast<std::size_t>((a + 2) % 3)] = j - 0.5 + v / 4.0;
+              double d = 1e300;
+              for (const auto& t : boundary)
+                d = std::min(d, point_triangle_distance(q, mesh.points[static_cast<std::size_t>(t[0])], mesh.points[static_cast<std::size_t>(t[1])],
+                                                        mesh.points[static_cast<std::size_t>(t[2])]));
+              sampled = std::max(sampled, d);
+            }
+  EXPECT_GT(sampled, 0.2);
+  EXPECT_LE(sampled, m.image_to_mesh.hi + 1e-9);
+  EXPECT_LE(m.image_to_mesh.hi - m.image_to_mesh.lo, o.tolerance + 1e-12);
+  EXPECT_LE(m.image_to_mesh.lo, sampled + 0.18);  // every point is within 0.18 of a sample; the distance is 1-Lipschitz
+}
+
 // The image's region components, built in parallel slabs along z and joined
 // across slab boundaries, against a breadth-first search over closed voxels
 // (26-neighbours); random sparse labels make many components that cross the

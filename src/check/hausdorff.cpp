@@ -1,6 +1,7 @@
 #include "check/hausdorff.hpp"
 
 #include "check/distance_engine.hpp"
+#include "check/face_blocks.hpp"
 #include "check/fidelity_reference.hpp"
 
 #include <tbb/combinable.h>
@@ -49,10 +50,30 @@ std::vector<MaterialFidelity> hausdorff_per_material(const HausdorffInput<D>& in
 
     std::vector<SimplexPiece<D>> mesh_pieces(ids.second.size());
     for (std::size_t j = 0; j < ids.second.size(); ++j) mesh_pieces[j].c = mesh.tri[j];
+    // The sources of h(I_L, M_L): L's faces, an aligned block of them as one
+    // piece where the faces are lattice faces (fewer nearest searches: on aal
+    // upsampled 2x every native face is a block of four; the branch and bound
+    // splits a block into its faces where it needs to), else each face cut
+    // into its lattice pieces.
+    std::array<bool, D> blockable{};
+    for (int a = 0; a < D; ++a) {
+      blockable[static_cast<std::size_t>(a)] = true;
+      for (int b = 0; b < D; ++b)
+        if (b != a && in.scale[b] != 1.0) blockable[static_cast<std::size_t>(a)] = false;
+    }
     std::vector<BoxPiece<D>> image_pieces;
     image_pieces.reserve(ids.first.size());
-    for (std::size_t j = 0; j < ids.first.size(); ++j)
+    for (const auto& blk : face_blocks<D>(faces, ids.first, image, blockable)) {
+      const auto j = static_cast<std::size_t>(blk.faces[0]);
+      if (blk.span == 2) {
+        IVec<D> hi = image.cell_of(j);
+        for (int b = 0; b < D; ++b)
+          if (b != image.axis[j]) ++hi[b];
+        image_pieces.push_back(BoxPiece<D>::from(image.rect(image.axis[j], image.cell_of(j), hi)));
+        continue;
+      }
       for_each_lattice_piece<D>(image.rect_of(j), [&](const geom::BoxFace<D>& r) { image_pieces.push_back(BoxPiece<D>::from(r)); });
+    }
 
     mf.mesh_to_image = directed<D>(mesh_pieces, image, in.tolerance);
     mf.image_to_mesh = directed<D>(image_pieces, mesh, in.tolerance);

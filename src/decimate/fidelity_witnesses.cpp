@@ -9,8 +9,8 @@
 #include <limits>
 #include <cstdio>
 #include <cstdlib>
-#include <unordered_map>
 
+#include "check/face_blocks.hpp"
 #include "check/validity.hpp"
 #include "geometry/bvh.hpp"
 #include "geometry/distance.hpp"
@@ -81,30 +81,18 @@ bool certified_by_one(const State& s, const geom::BoxFace<3>& r, const TriKey& t
 
 std::vector<WitnessUnit> witness_units(const std::vector<detail::ImageFace<3>>& faces, const std::vector<std::int32_t>& ids,
                                        const detail::engine::FaceTargets<3>& T, const Vec<3>& scale, double h_im) {
-  std::vector<WitnessUnit> units;
-  std::unordered_map<std::uint64_t, std::size_t> block_unit;
-  for (auto id : ids) {
-    const auto& f = faces[static_cast<std::size_t>(id)];
-    const int a = f.axis, b = (a + 1) % 3, c = (a + 2) % 3;
-    IVec<3> q = f.p;
-    q[b] -= q[b] & 1, q[c] -= q[c] & 1;
-    // Only where one triangle of the fill (a voxel or less across) can be
-    // within the bound of a whole block: blocks certified by more than one
-    // triangle are split (certify in setup), and at h(I,M) = 1 voxel every
-    // block of aal was, at twice the setup's cost.
-    bool whole = h_im >= 2 * std::max(scale[b], scale[c]);
-    for (int k = 0; k < 4 && whole; ++k) {
-      IVec<3> r = q;
-      r[b] += k & 1, r[c] += k >> 1;
-      whole = T.member(a, r);
-    }
-    if (!whole) {
-      units.push_back({{id, -1, -1, -1}, 1});
-      continue;
-    }
-    const auto [it, fresh] = block_unit.try_emplace(T.key(a, q), units.size());
-    if (fresh) units.push_back({{-1, -1, -1, -1}, 2});
-    units[it->second].faces[static_cast<std::size_t>((f.p[b] - q[b]) + 2 * (f.p[c] - q[c]))] = id;
+  // Only where one triangle of the fill (a voxel or less across) can be
+  // within the bound of a whole block: blocks certified by more than one
+  // triangle are split (certify in setup), and at h(I,M) = 1 voxel every
+  // block of aal was, at twice the setup's cost.
+  std::array<bool, 3> blockable{};
+  for (int a = 0; a < 3; ++a) blockable[static_cast<std::size_t>(a)] = h_im >= 2 * std::max(scale[(a + 1) % 3], scale[(a + 2) % 3]);
+  const auto blocks = detail::face_blocks<3>(faces, ids, T, blockable);
+  std::vector<WitnessUnit> units(blocks.size());
+  for (std::size_t k = 0; k < blocks.size(); ++k) {
+    units[k].span = blocks[k].span;
+    for (int m = 0; m < (blocks[k].span == 2 ? 4 : 1); ++m)
+      units[k].faces[static_cast<std::size_t>(m)] = ids[static_cast<std::size_t>(blocks[k].faces[static_cast<std::size_t>(m)])];
   }
   return units;
 }
