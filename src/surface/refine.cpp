@@ -311,6 +311,7 @@ Refined refine(const IsoGrid<3>& grid, const RefineOptions& opt) {
       edges_released = true;
     }
     t = now();
+    rf.surface = {};  // the last round's, if any, freed before the new one is built (nothing reads it)
     rf.surface = build_surface(rf.tree, rf.analysis);
     t_surface += now() - t;
     debug_memory("surface");
@@ -348,6 +349,7 @@ Refined refine(const IsoGrid<3>& grid, const RefineOptions& opt) {
       continue;
     }
     rf.stats.fidelity_splits += static_cast<std::int64_t>(m);
+    rf.surface = {};  // rebuilt after the splits; freed before the next analysis, which was the peak
     split_and_balance(split);
   }
   if (rf.stats.rounds > opt.max_rounds) throw Failure("octree refinement did not converge");
