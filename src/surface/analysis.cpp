@@ -853,9 +853,17 @@ Analysis analyse(const LinearTree<3>& t, const RootedGrid<3>& g, const octree::L
   std::atomic<std::int64_t> r_mat{0}, r_man{0}, r_int{0}, r_edge{0}, r_face{0}, r_cyc{0};
   label_leaves(an, t, pyramid, r_mat);
   const double ta = clock();
+  // Room for an eighth more faces and edges, for update_analysis: its merge
+  // would otherwise grow each array by a copy, and a copy beside the original
+  // was the refinement's peak. Pages past the end stay untouched.
+  auto slack = [](std::size_t k) { return k + k / 8; };
   an.faces = minimal_faces(t);
+  an.faces.reserve(slack(an.faces.size()));
+  an.face_info.reserve(slack(an.faces.size()));
   const double tb = clock();
   an.edges = minimal_edges(t);
+  an.edges.reserve(slack(an.edges.size()));
+  an.edge_info.reserve(slack(an.edges.size()));
   const double tc = clock();
   index_elements(an, n);
   const double t1 = clock();
