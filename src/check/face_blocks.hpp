@@ -21,7 +21,11 @@ struct FaceBlock {
   // Positions in `ids` (see face_blocks): span 2, all kFaces, in the order of
   // their offsets along the plane's axes a + 1, a + 2 (the first fastest);
   // span 1, one face in faces[0] and -1 elsewhere.
-  std::array<std::int32_t, kFaces> faces;
+  std::array<std::int32_t, kFaces> faces = [] {
+    std::array<std::int32_t, kFaces> none{};
+    none.fill(-1);
+    return none;
+  }();
   int span = 1;
 };
 
@@ -48,7 +52,6 @@ std::vector<FaceBlock<D>> face_blocks(const std::vector<ImageFace<D>>& faces, co
       whole = T.member(a, r);
     }
     FaceBlock<D> single;
-    single.faces.fill(-1);
     if (!whole) {
       single.faces[0] = static_cast<std::int32_t>(k);
       blocks.push_back(single);

@@ -87,13 +87,10 @@ std::vector<WitnessUnit> witness_units(const std::vector<detail::ImageFace<3>>& 
   // block of aal was, at twice the setup's cost.
   std::array<bool, 3> blockable{};
   for (int a = 0; a < 3; ++a) blockable[static_cast<std::size_t>(a)] = h_im >= 2 * std::max(scale[(a + 1) % 3], scale[(a + 2) % 3]);
-  const auto blocks = detail::face_blocks<3>(faces, ids, T, blockable);
-  std::vector<WitnessUnit> units(blocks.size());
-  for (std::size_t k = 0; k < blocks.size(); ++k) {
-    units[k].span = blocks[k].span;
-    for (int m = 0; m < (blocks[k].span == 2 ? 4 : 1); ++m)
-      units[k].faces[static_cast<std::size_t>(m)] = ids[static_cast<std::size_t>(blocks[k].faces[static_cast<std::size_t>(m)])];
-  }
+  std::vector<WitnessUnit> units = detail::face_blocks<3>(faces, ids, T, blockable);
+  for (auto& u : units)  // positions in ids -> reference faces
+    for (auto& f : u.faces)
+      if (f >= 0) f = ids[static_cast<std::size_t>(f)];
   return units;
 }
 
@@ -117,7 +114,6 @@ geom::BoxFace<3> FidelityWitnesses::entry_rect(std::int32_t face, int span) cons
 // entry's faces), nearest first, at most kWitnesses; true if a prefix of 1, 2
 // or all of them certifies the faces (the shortest: fewer witnesses, fewer
 // re-certifications).
-
 bool FidelityWitnesses::certify_entry(const State& s, std::int32_t face, int span, std::vector<TriKey>& cand,
                                       std::array<TriKey, kWitnesses>& out, std::int8_t& n) const {
   const auto rect = entry_rect(face, span);

@@ -15,6 +15,7 @@
 #include <vector>
 
 #include "check/distance_engine.hpp"
+#include "check/face_blocks.hpp"
 #include "check/fidelity_reference.hpp"
 #include "decimate/embedding.hpp"
 #include "decimate/mesh_state.hpp"
@@ -45,11 +46,9 @@ struct MovedTriangle {
 // A unit of witness entries: the aligned block of 2 x 2 reference faces of a
 // material in one plane whose lowest face is faces[0] (span 2; faces at the
 // offsets (0,0), (1,0), (0,1), (1,1) along the plane's axes a + 1, a + 2),
-// or one face (span 1, faces[0]).
-struct WitnessUnit {
-  std::array<std::int32_t, 4> faces{-1, -1, -1, -1};
-  int span = 1;
-};
+// or one face (span 1, faces[0]; -1 elsewhere). Faces are indices into the
+// reference's faces.
+using WitnessUnit = detail::FaceBlock<3>;
 
 // The units of one material's faces `ids` (indices into `faces`), ordered by
 // their first face in `ids`: each face in exactly one. A face whose aligned
