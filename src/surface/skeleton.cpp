@@ -7,6 +7,7 @@
 #include <algorithm>
 
 #include "util/concatenate.hpp"
+
 namespace hord::surface {
 
 template <int D>
