@@ -204,12 +204,14 @@ int mesh_and_write(const LabelImage<D>& im, const MeshArgs& a, const Prepared& p
   std::cout << "peak memory after each stage:";
   for (const auto& [st, kb] : r->peak_rss_kb_after) std::cout << fmt::format(" {} {:.0f} MB", st, static_cast<double>(kb) / 1024.0);
   std::cout << "\n";
-  std::cout << fmt::format("memory estimate: {:.0f} MB ({} voxels, {} boundary voxels, {} labels)\n",
-                           static_cast<double>(memory.bytes) / 1e6, memory.voxels, memory.boundary_voxels, memory.labels);
+  std::cout << fmt::format("memory estimate: {:.0f} MB ({} voxels, {} boundary voxels, {} labels, {} threads)\n",
+                           static_cast<double>(memory.bytes) / 1e6, memory.voxels, memory.boundary_voxels, memory.labels,
+                           memory.threads);
   if (!a.report.empty()) {
     auto j = to_json(*r, o);
     j["memory_estimate"] = {{"bytes", memory.bytes}, {"voxels", memory.voxels},
-                            {"boundary_voxels", memory.boundary_voxels}, {"labels", memory.labels}};
+                            {"boundary_voxels", memory.boundary_voxels}, {"labels", memory.labels},
+                            {"threads", memory.threads}};
     j["seconds_total"] = total;
     j["input"] = a.input;
     j["output"]["file"] = a.output;

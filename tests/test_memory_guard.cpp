@@ -1,8 +1,11 @@
 // The memory guard of `hord mesh` (src/pipeline/memory_estimate.*): the
 // counts it is built on, the refusal rule, and the CLI's exit 2 without output.
 #include <gtest/gtest.h>
+#include <tbb/global_control.h>
 
 #include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
 
 #include "hord/image_io.hpp"
 #include "hord/phantom.hpp"
@@ -129,4 +132,58 @@ TEST(MemoryGuard, CliRefusesWithExitTwoAndNoOutput) {
   EXPECT_EQ(r.code, 0) << r.err;
   EXPECT_TRUE(std::filesystem::exists(out));
   EXPECT_NE(r.out.find("memory estimate:"), std::string::npos) << r.out;
+}
+
+// The guard is only as good as its bound: on phantoms the estimate the CLI
+// prints stays above the peak it measures (Release build; sanitizers' shadow
+// memory is not in the model).
+TEST(MemoryEstimate, BoundsTheMeasuredPeak) {
+#if defined(__SANITIZE_ADDRESS__)
+  GTEST_SKIP() << "AddressSanitizer's shadow memory is outside the model";
+#else
+  for (const auto& [name, size] : {std::pair{"voronoi", 40}, std::pair{"torus", 48}, std::pair{"pinches", 32}}) {
+    const auto img = test::tmp_path(std::string(name) + "_guard.nii.gz");
+    auto r = test::run(test::kCli, "phantom " + std::string(name) + " --size " + std::to_string(size) + " -o " + img);
+    ASSERT_EQ(r.code, 0) << r.err;
+    const auto report = test::tmp_path(std::string(name) + "_guard.json");
+    r = test::run(test::kCli, "mesh " + img + " -o " + test::tmp_path("guard.vtu") + " -q --report " + report);
+    ASSERT_EQ(r.code, 0) << r.err;
+    std::ifstream in(report);
+    const auto j = nlohmann::json::parse(in);
+    const double peak = j.at("peak_rss_kb").get<double>() * 1024.0;
+    const double estimate = j.at("memory_estimate").at("bytes").get<double>();
+    EXPECT_GE(estimate, peak) << name;
+    EXPECT_LE(estimate, 4 * peak) << name;  // and not so far above that it refuses what would fit
+  }
+#endif
+}
+
+// Each worker beyond the first costs memory: the estimate counts the threads
+// allowed (--threads sets the same tbb limit).
+TEST(MemoryEstimate, CountsTheAllowedThreads) {
+  auto any = make_phantom("voronoi", 24);
+  ASSERT_TRUE(any.ok());
+  const Image3& im = std::get<Image3>(*any);
+  MemoryEstimate one, four;
+  {
+    tbb::global_control limit(tbb::global_control::max_allowed_parallelism, 1);
+    one = estimate_mesh_memory(im, MeshOptions{});
+  }
+  const MemoryModel m{1e6, 1.0, 100.0, 1.0, 2.0, 50.0};
+  MemoryEstimate mine;
+  {
+    tbb::global_control limit(tbb::global_control::max_allowed_parallelism, 4);
+    four = estimate_mesh_memory(im, MeshOptions{});
+    mine = estimate_mesh_memory(im, MeshOptions{}, m);
+  }
+  EXPECT_EQ(one.threads, 1);
+  EXPECT_EQ(one.voxels, four.voxels);
+  EXPECT_EQ(one.boundary_voxels, four.boundary_voxels);
+  if (four.threads > 1) {
+    EXPECT_GT(four.bytes, one.bytes);
+  }
+  // The model's formula, term by term.
+  const double n = static_cast<double>(mine.voxels), b = static_cast<double>(mine.boundary_voxels);
+  const double t = static_cast<double>(mine.threads - 1);
+  EXPECT_NEAR(static_cast<double>(mine.bytes), 1e6 + n + 100 * b + t * (2 * n + 50 * b), 1.0);
 }

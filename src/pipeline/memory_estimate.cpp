@@ -1,7 +1,10 @@
 #include "pipeline/memory_estimate.hpp"
 
 #include <fmt/format.h>
+#include <tbb/global_control.h>
+#include <tbb/task_arena.h>
 
+#include <algorithm>
 #include <cmath>
 #include <fstream>
 #include <sstream>
@@ -65,9 +68,14 @@ MemoryEstimate estimate_mesh_memory(const LabelImage<D>& image, const MeshOption
     }
   }
   for (const char p : present) e.labels += p;
+  // The workers that will run: the arena's, unless a limit (--threads) is lower.
+  const std::size_t arena = static_cast<std::size_t>(std::max(1, tbb::this_task_arena::max_concurrency()));
+  e.threads = static_cast<std::int64_t>(
+      std::max<std::size_t>(1, std::min(arena, tbb::global_control::active_value(tbb::global_control::max_allowed_parallelism))));
   const double b = static_cast<double>(e.boundary_voxels);
-  const double bytes =
-      model.margin * (model.base_bytes + model.per_voxel * static_cast<double>(e.voxels) + model.per_boundary * b);
+  const double others = static_cast<double>(e.threads - 1);
+  const double bytes = model.margin * (model.base_bytes + model.per_voxel * static_cast<double>(e.voxels) + model.per_boundary * b +
+                                       others * (model.per_voxel_thread * static_cast<double>(e.voxels) + model.per_boundary_thread * b));
   e.bytes = static_cast<std::int64_t>(std::min(bytes, 9.0e18));
   return e;
 }
@@ -104,8 +112,8 @@ std::optional<std::string> memory_refusal(const MemoryEstimate& e, std::optional
   auto gb = [](double bytes) { return fmt::format("{:.2f} GB", bytes / 1e9); };
   const std::string what =
       fmt::format("meshing needs an estimated {} of memory ({} voxels on the isotropic grid, {} boundary voxels, {} "
-                  "labels)",
-                  gb(static_cast<double>(e.bytes)), e.voxels, e.boundary_voxels, e.labels);
+                  "labels, {} threads)",
+                  gb(static_cast<double>(e.bytes)), e.voxels, e.boundary_voxels, e.labels, e.threads);
   if (max_bytes > 0 && e.bytes > max_bytes)
     return fmt::format("{}, more than --max-memory {}; raise --max-memory, or crop or downsample the image", what,
                        gb(static_cast<double>(max_bytes)));

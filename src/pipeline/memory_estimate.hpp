@@ -7,20 +7,26 @@
 //   N  cells of that grid ("voxels"),
 //   B  boundary cells: cells with a face neighbour of another label, or on the
 //      grid's border with a label other than the background,
+//   T  worker threads (the --threads limit, else every core),
 // and gives the peak of the whole process (image, tree, fill, decimation,
 // verification):
-//   peak bytes = margin · (base + per_voxel · N + per_boundary · B)
+//   peak bytes = margin · (base + per_voxel · N + per_boundary · B
+//                          + (T - 1) · (per_voxel_thread · N + per_boundary_thread · B))
+// (each worker beyond the first holds its own scratch and heap arena, whose
+// freed memory stays resident: liver, 55 M cells, takes 76 MB more with two
+// threads than with one).
 // The labels L are counted and reported too; the measurements needed no term
 // of their own (materials cost through their boundary cells).
 //
 // Calibration (docs/fuzzing.md has the table): `hord mesh --report` on
-// phantoms of 33k to 885k voxels and 2 to 13 labels (3D), with the peak RSS
-// it measures (peak_rss_kb) and this estimate's inputs, fitted by least
-// squares (scripts/calibrate_memory.sh prints the fit and the table), then
-// rounded up so that every measured peak is below the estimate without the
-// margin; the margin covers the spread. When the pipeline's memory use
-// changes, re-run scripts/calibrate_memory.sh (and --2d) and edit
-// kMemoryModel3D / kMemoryModel2D.
+// phantoms and on aal, aal halved, liver and aal upsampled 2x (3D; 33 K to
+// 57 M voxels), with the peak RSS it measures (peak_rss_kb) and this
+// estimate's inputs; the constants are the tightest upper bound of the
+// measured peaks (scripts/calibrate_memory.sh solves for it and prints the
+// table), rounded up, and the margin covers the spread. The thread term is
+// the difference between --threads 1 and 2 on aal and liver. When the
+// pipeline's memory use changes, re-run scripts/calibrate_memory.sh (and
+// --2d) and edit kMemoryModel3D / kMemoryModel2D.
 #pragma once
 #include <cstdint>
 #include <optional>
@@ -36,20 +42,27 @@ struct MemoryModel {
   double per_voxel;     // bytes per iso-grid cell
   double per_boundary;  // bytes per boundary cell
   double margin;        // multiplies the sum (spread of the measurements)
+  double per_voxel_thread;     // bytes per iso-grid cell for each worker thread beyond the first
+  double per_boundary_thread;  // bytes per boundary cell for each
 };
 
-// Fitted 2026-12-15 on this project's Debian 12 machine (Release build).
-inline constexpr MemoryModel kMemoryModel3D{15e6, 4.0, 4900.0, 1.2};
-inline constexpr MemoryModel kMemoryModel2D{16e6, 17.0, 300.0, 1.2};
+// Fitted 2026-12-24 on this project's Debian 12 machine (Release build), at
+// f2b047a's memory use (docs/fuzzing.md). The 3D thread term is above the
+// script's fit (48 B): one liver pair measured under taskset gave 126 B.
+inline constexpr MemoryModel kMemoryModel3D{92e6, 9.6, 770.0, 1.2, 0.0, 130.0};
+inline constexpr MemoryModel kMemoryModel2D{30e6, 7.8, 1140.0, 1.2, 1.0, 0.0};
 
 struct MemoryEstimate {
   std::int64_t voxels = 0;           // N
   std::int64_t boundary_voxels = 0;  // B
   std::int64_t labels = 0;           // L
+  std::int64_t threads = 1;          // T
   std::int64_t bytes = 0;            // estimated peak of the whole process
 };
 
-// Counts N, B and L (one pass over the iso grid) and applies the model.
+// Counts N, B and L (one pass over the iso grid) and applies the model, with
+// T the workers that will run: the task arena's, or a lower limit
+// (tbb::global_control, e.g. --threads).
 template <int D>
 MemoryEstimate estimate_mesh_memory(const LabelImage<D>& image, const MeshOptions& options,
                                     const MemoryModel& model = D == 3 ? kMemoryModel3D : kMemoryModel2D);
