@@ -148,6 +148,16 @@ struct Decimator {
 
   bool star_inside(const Star& x, const Region& r) const {
     if (r.everything) return true;
+    // The star lies within the vertex's reach (an upper bound of its edges'
+    // L∞ lengths): a box that fits in the region answers without reading the
+    // star's points (most stars, most of the time).
+    const auto R = static_cast<std::int32_t>(reach[static_cast<std::size_t>(x.v)]);
+    if (R < kFar) {
+      const L3& p = s.pts[static_cast<std::size_t>(x.v)];
+      bool fits = true;
+      for (int k = 0; k < 3; ++k) fits &= p[k] - R >= r.lo[k] && p[k] + R < r.hi[k];
+      if (fits) return true;
+    }
     for (auto t : x.tets)
       for (auto v : s.tets[static_cast<std::size_t>(t)])
         if (!r.contains(s.pts[static_cast<std::size_t>(v)])) return false;
