@@ -13,8 +13,8 @@
 //   peak bytes = margin · (base + per_voxel · N + per_boundary · B
 //                          + (T - 1) · (per_voxel_thread · N + per_boundary_thread · B))
 // (each worker beyond the first holds its own scratch and heap arena, whose
-// freed memory stays resident: liver, 55 M cells, takes 76 MB more with two
-// threads than with one).
+// freed memory stays resident: liver, 55 M cells, took 25 to 76 MB more with
+// two threads than with one).
 // The labels L are counted and reported too; the measurements needed no term
 // of their own (materials cost through their boundary cells).
 //
@@ -23,8 +23,8 @@
 // 57 M voxels), with the peak RSS it measures (peak_rss_kb) and this
 // estimate's inputs; the constants are the tightest upper bound of the
 // measured peaks (scripts/calibrate_memory.sh solves for it and prints the
-// table), rounded up, and the margin covers the spread. The thread term is
-// the difference between --threads 1 and 2 on aal and liver. When the
+// table), rounded up, and the margin covers the spread. The thread term
+// comes from runs with --threads 1 and 2 (see the constants). When the
 // pipeline's memory use changes, re-run scripts/calibrate_memory.sh (and
 // --2d) and edit kMemoryModel3D / kMemoryModel2D.
 #pragma once
