@@ -13,7 +13,7 @@
 //   peak bytes = margin · (base + per_voxel · N + per_boundary · B
 //                          + (T - 1) · (per_voxel_thread · N + per_boundary_thread · B))
 // (each worker beyond the first holds its own scratch and heap arena, whose
-// freed memory stays resident: liver, 55 M cells, took 25 to 76 MB more with
+// freed memory stays resident: liver, 55 M cells, took 26 to 76 MB more with
 // two threads than with one).
 // The labels L are counted and reported too; the measurements needed no term
 // of their own (materials cost through their boundary cells).
