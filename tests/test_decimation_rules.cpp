@@ -2517,3 +2517,80 @@ TEST(DecimationDriver, PassingOverQuietBlocksChangesNoMesh) {
   }
   EXPECT_GT(quiet, 0) << "no block was ever passed over";
 }
+
+// ===========================================================================
+// mesh_state: faces_of (ranked link) against faces_of_hashed
+
+namespace {
+// Every star's faces from both paths, compared field by field (they must be
+// the same faces in the same order: the rules and the driver read them in
+// order). Returns the stars compared.
+std::size_t expect_same_faces(const State& s) {
+  FaceScratch ranked, hashed;  // each its own scratch, reused across stars as the driver does
+  std::vector<std::int32_t> tv;
+  std::vector<Face> a, b;
+  std::size_t stars = 0;
+  for (std::size_t v = 0; v < s.pts.size(); ++v) {
+    tets_of(s, static_cast<std::int32_t>(v), tv);
+    if (tv.empty()) continue;
+    faces_of(s, static_cast<std::int32_t>(v), tv, a, ranked);
+    faces_of_hashed(s, static_cast<std::int32_t>(v), tv, b, hashed);
+    ++stars;
+    EXPECT_EQ(a.size(), b.size()) << "vertex " << v;
+    if (a.size() != b.size()) continue;
+    for (std::size_t k = 0; k < a.size(); ++k) {
+      EXPECT_EQ(a[k].x, b[k].x) << v << " " << k;
+      EXPECT_EQ(a[k].y, b[k].y) << v << " " << k;
+      EXPECT_EQ(a[k].l0, b[k].l0) << v << " " << k;
+      EXPECT_EQ(a[k].l1, b[k].l1) << v << " " << k;
+      EXPECT_EQ(a[k].t0, b[k].t0) << v << " " << k;
+    }
+  }
+  return stars;
+}
+
+// Apex 0 and two poles over a ring of m vertices: the apex's link has m + 2
+// vertices, and its star 2m tetrahedra.
+std::unique_ptr<State> ring_fan(int m) {
+  std::vector<L3> pts{{0, 0, 0}, {0, 0, 8}, {0, 0, -8}};
+  for (int k = 0; k < m; ++k) {
+    const double a = 2 * std::numbers::pi * k / m;
+    pts.push_back({static_cast<std::int32_t>(std::lround(1000 * std::cos(a))), static_cast<std::int32_t>(std::lround(1000 * std::sin(a))), 0});
+  }
+  std::vector<Cell> tets;
+  std::vector<std::int32_t> labels;
+  for (int k = 0; k < m; ++k) {
+    const std::int32_t r0 = 3 + k, r1 = 3 + (k + 1) % m;
+    tets.push_back(orient_cell(pts, {0, 1, r0, r1}));
+    tets.push_back(orient_cell(pts, {0, 2, r1, r0}));
+    labels.push_back(1 + k % 3), labels.push_back(2);
+  }
+  return make_state(pts, tets, labels);
+}
+}  // namespace
+
+TEST(MeshState, RankedFacesAreTheHashedOnesOnEveryStar) {
+  // Filled and decimated meshes of a box, random labels and a torus (decimated
+  // stars have dead tetrahedra in their lists and links of many sizes).
+  const std::vector<Image3> images = {box_image(12, 3, 9), blocky_random_image(5, 12, 1),
+                                      std::get<Image3>(make_phantom("torus", 20).value())};
+  for (const Image3& im : images)
+    for (bool decimated : {false, true}) {
+      auto f = fill_image(im, 1.0, decimated);
+      EXPECT_GT(expect_same_faces(*f->s), decimated ? 5u : 100u);
+    }
+  // Links of 63 and 64 vertices take the ranked path, of 65 and 100 the hashed one.
+  for (int m : {61, 62, 63, 98}) {
+    auto s = ring_fan(m);
+    EXPECT_EQ(expect_same_faces(*s), s->pts.size());
+    std::vector<std::int32_t> tv;
+    std::vector<Face> faces;
+    FaceScratch fs;
+    tets_of(*s, 0, tv);
+    faces_of(*s, 0, tv, faces, fs);
+    EXPECT_EQ(faces.size(), static_cast<std::size_t>(3 * m));  // m to each pole, m around the ring
+    EXPECT_TRUE(std::is_sorted(faces.begin(), faces.end(), [](const Face& p, const Face& q) {
+      return p.x != q.x ? p.x < q.x : p.y < q.y;
+    }));
+  }
+}

@@ -6,10 +6,12 @@
 // tetrahedra), so reading any point's position is always safe; tetrahedra and
 // per-vertex lists change only inside the region of the block being decimated.
 #pragma once
+#include <tbb/enumerable_thread_specific.h>
 #include <tbb/parallel_for.h>
 
 #include <algorithm>
 #include <array>
+#include <bit>
 #include <cstdint>
 #include <vector>
 
@@ -81,9 +83,15 @@ inline std::array<std::int32_t, 2> off_edge(const std::array<std::int32_t, 4>& c
 }
 
 // The faces containing v, each once, from its tetrahedra `tv`, in the order
-// of (x, y); `scratch` is reused storage. Each face is found in a small flat
-// index (a face is in at most two of the tetrahedra), and only the distinct
-// faces are sorted: sorting all 3·|tv| entries was the larger cost.
+// of (x, y), each with the two lowest tetrahedra holding it (a face is in at
+// most two of a valid mesh's); `scratch` is reused storage.
+//
+// faces_of ranks v's link vertices (sorted, at most kRankedLink of them) and
+// keeps, per link vertex, a bit mask of the higher-ranked ones it shares a
+// face with: reading the masks in rank order lists the faces sorted, with no
+// hashing and no sort of the faces. A larger link takes faces_of_hashed: each
+// face found in a small flat index, then the distinct faces sorted. Both give
+// the same faces in the same order (tested on every star of several meshes).
 struct FaceScratch {
   struct F {
     std::uint64_t key;    // x << 32 | y, x < y
@@ -91,9 +99,35 @@ struct FaceScratch {
   };
   std::vector<F> fs;
   util::FlatKeyIndex index{256};  // key -> position in fs
+  // The ranked path: per mesh vertex, epoch << 7 | rank (rank kUnranked
+  // while the link is gathered); the link sorted; per rank its mask of
+  // higher ranks with a face, and the face's position in fs at slot[i][j].
+  static constexpr int kRankedLink = 64;
+  static constexpr std::uint32_t kUnranked = 127;
+  std::vector<std::uint32_t> mark;
+  std::uint32_t epoch = 0;
+  std::vector<std::int32_t> link;
+  std::array<std::uint64_t, kRankedLink> mask{};
+  std::vector<std::int32_t> slot;  // kRankedLink^2, allocated on first use
 };
-inline void faces_of(const State& s, std::int32_t v, const std::vector<std::int32_t>& tv, std::vector<Face>& out,
-                     FaceScratch& scratch) {
+
+// Keeps the two lowest tetrahedra of a face.
+inline void add_holder(FaceScratch::F& f, std::int32_t t) {
+  if (t < f.t0) f.t1 = f.t0, f.t0 = t;
+  else if (f.t1 < 0 || t < f.t1) f.t1 = t;
+}
+
+inline void faces_out(const State& s, const std::vector<FaceScratch::F>& fs, std::vector<Face>& out) {
+  out.clear();
+  for (const auto& f : fs) {
+    const std::int32_t l0 = s.lab[static_cast<std::size_t>(f.t0)];
+    const std::int32_t l1 = f.t1 >= 0 ? s.lab[static_cast<std::size_t>(f.t1)] : kOutside;
+    out.push_back({static_cast<std::int32_t>(f.key >> 32), static_cast<std::int32_t>(f.key & 0xffffffffu), l0, l1, f.t0});
+  }
+}
+
+inline void faces_of_hashed(const State& s, std::int32_t v, const std::vector<std::int32_t>& tv, std::vector<Face>& out,
+                            FaceScratch& scratch) {
   auto& fs = scratch.fs;
   fs.clear();
   scratch.index.clear();
@@ -105,9 +139,7 @@ inline void faces_of(const State& s, std::int32_t v, const std::vector<std::int3
     bool added = false;
     const std::int32_t e = scratch.index.find_or_add(k, static_cast<std::int32_t>(fs.size()), added);
     if (added) return fs.push_back({k, t, -1});
-    auto& f = fs[static_cast<std::size_t>(e)];  // keep the two lowest (a face in more than two is not a valid mesh's)
-    if (t < f.t0) f.t1 = f.t0, f.t0 = t;
-    else if (f.t1 < 0 || t < f.t1) f.t1 = t;
+    add_holder(fs[static_cast<std::size_t>(e)], t);
   };
   for (auto t : tv) {
     const auto& c = s.tets[static_cast<std::size_t>(t)];
@@ -131,12 +163,72 @@ inline void faces_of(const State& s, std::int32_t v, const std::vector<std::int3
   } else {
     std::sort(fs.begin(), fs.end(), [](const FaceScratch::F& p, const FaceScratch::F& q) { return p.key < q.key; });
   }
-  out.clear();
-  for (const auto& f : fs) {
-    const std::int32_t l0 = s.lab[static_cast<std::size_t>(f.t0)];
-    const std::int32_t l1 = f.t1 >= 0 ? s.lab[static_cast<std::size_t>(f.t1)] : kOutside;
-    out.push_back({static_cast<std::int32_t>(f.key >> 32), static_cast<std::int32_t>(f.key & 0xffffffffu), l0, l1, f.t0});
+  faces_out(s, fs, out);
+}
+
+inline void faces_of(const State& s, std::int32_t v, const std::vector<std::int32_t>& tv, std::vector<Face>& out,
+                     FaceScratch& scratch) {
+  auto& mark = scratch.mark;
+  if (mark.size() != s.pts.size()) mark.assign(s.pts.size(), 0), scratch.epoch = 0;
+  if (++scratch.epoch >= (std::uint32_t(1) << 25)) std::fill(mark.begin(), mark.end(), 0), scratch.epoch = 1;
+  const std::uint32_t ep = scratch.epoch << 7;
+  auto seen = [&](std::int32_t x) { return (mark[static_cast<std::size_t>(x)] & ~std::uint32_t(127)) == ep; };
+  // The link's vertices, each once, then ranked in increasing order.
+  auto& link = scratch.link;
+  link.clear();
+  for (auto t : tv)
+    for (auto w : s.tets[static_cast<std::size_t>(t)])
+      if (w != v && !seen(w)) {
+        mark[static_cast<std::size_t>(w)] = ep | FaceScratch::kUnranked;
+        link.push_back(w);
+      }
+  const std::size_t n = link.size();
+  if (n > static_cast<std::size_t>(FaceScratch::kRankedLink)) return faces_of_hashed(s, v, tv, out, scratch);
+  for (std::size_t i = 1; i < n; ++i) {
+    const std::int32_t x = link[i];
+    std::size_t j = i;
+    for (; j > 0 && link[j - 1] > x; --j) link[j] = link[j - 1];
+    link[j] = x;
   }
+  for (std::size_t i = 0; i < n; ++i) mark[static_cast<std::size_t>(link[i])] = ep | static_cast<std::uint32_t>(i);
+  auto rank = [&](std::int32_t x) { return static_cast<int>(mark[static_cast<std::size_t>(x)] & 127u); };
+  if (scratch.slot.empty()) scratch.slot.resize(static_cast<std::size_t>(FaceScratch::kRankedLink) * FaceScratch::kRankedLink);
+  auto& mask = scratch.mask;
+  std::fill(mask.begin(), mask.begin() + static_cast<std::ptrdiff_t>(n), 0);
+  auto& fs = scratch.fs;
+  fs.clear();
+  auto insert = [&](int i, int j, std::int32_t t) {  // i < j
+    std::int32_t& at = scratch.slot[static_cast<std::size_t>(i) * FaceScratch::kRankedLink + static_cast<std::size_t>(j)];
+    const std::uint64_t bit = std::uint64_t(1) << j;
+    if (mask[static_cast<std::size_t>(i)] & bit) return add_holder(fs[static_cast<std::size_t>(at)], t);
+    mask[static_cast<std::size_t>(i)] |= bit;
+    at = static_cast<std::int32_t>(fs.size());
+    fs.push_back({(static_cast<std::uint64_t>(link[static_cast<std::size_t>(i)]) << 32) |
+                      static_cast<std::uint32_t>(link[static_cast<std::size_t>(j)]),
+                  t, -1});
+  };
+  for (auto t : tv) {
+    int r[3];
+    int k = 0;
+    for (auto w : s.tets[static_cast<std::size_t>(t)])
+      if (w != v) r[k++] = rank(w);
+    if (r[0] > r[1]) std::swap(r[0], r[1]);
+    if (r[1] > r[2]) std::swap(r[1], r[2]);
+    if (r[0] > r[1]) std::swap(r[0], r[1]);
+    insert(r[0], r[1], t);
+    insert(r[0], r[2], t);
+    insert(r[1], r[2], t);
+  }
+  // In rank order: sorted by (x, y).
+  out.clear();
+  for (std::size_t i = 0; i < n; ++i)
+    for (std::uint64_t m = mask[i]; m; m &= m - 1) {
+      const int j = std::countr_zero(m);
+      const FaceScratch::F& f = fs[static_cast<std::size_t>(scratch.slot[i * FaceScratch::kRankedLink + static_cast<std::size_t>(j)])];
+      const std::int32_t l0 = s.lab[static_cast<std::size_t>(f.t0)];
+      const std::int32_t l1 = f.t1 >= 0 ? s.lab[static_cast<std::size_t>(f.t1)] : kOutside;
+      out.push_back({link[i], link[static_cast<std::size_t>(j)], l0, l1, f.t0});
+    }
 }
 
 template <class T>
@@ -199,9 +291,10 @@ constexpr std::size_t kStarChunk = 16384;
 inline std::size_t star_chunks(const State& s) { return (s.pts.size() + kStarChunk - 1) / kStarChunk; }
 template <class F>
 void for_each_star(const State& s, F&& f) {
+  tbb::enumerable_thread_specific<FaceScratch> scratch;  // its marks span the mesh: one per thread, not per chunk
   tbb::parallel_for(std::size_t(0), star_chunks(s), [&](std::size_t ch) {
     Star st;
-    FaceScratch fs;
+    FaceScratch& fs = scratch.local();
     const std::size_t end = std::min(s.pts.size(), (ch + 1) * kStarChunk);
     for (std::size_t v = ch * kStarChunk; v < end; ++v) {
       st.build(s, static_cast<std::int32_t>(v), fs);
