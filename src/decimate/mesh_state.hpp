@@ -99,11 +99,10 @@ struct FaceScratch {
   };
   std::vector<F> fs;
   util::FlatKeyIndex index{256};  // key -> position in fs
-  // The ranked path: per mesh vertex, epoch << 7 | rank (rank kUnranked
-  // while the link is gathered); the link sorted; per rank its mask of
-  // higher ranks with a face, and the face's position in fs at slot[i][j].
+  // The ranked path: per mesh vertex, epoch << 7 | rank (the rank set once
+  // the link is sorted); the link sorted; per rank its mask of higher ranks
+  // with a face, and the face's position in fs at slot[i][j] (its key unused).
   static constexpr int kRankedLink = 64;
-  static constexpr std::uint32_t kUnranked = 127;
   std::vector<std::uint32_t> mark;
   std::uint32_t epoch = 0;
   std::vector<std::int32_t> link;
@@ -117,13 +116,10 @@ inline void add_holder(FaceScratch::F& f, std::int32_t t) {
   else if (f.t1 < 0 || t < f.t1) f.t1 = t;
 }
 
-inline void faces_out(const State& s, const std::vector<FaceScratch::F>& fs, std::vector<Face>& out) {
-  out.clear();
-  for (const auto& f : fs) {
-    const std::int32_t l0 = s.lab[static_cast<std::size_t>(f.t0)];
-    const std::int32_t l1 = f.t1 >= 0 ? s.lab[static_cast<std::size_t>(f.t1)] : kOutside;
-    out.push_back({static_cast<std::int32_t>(f.key >> 32), static_cast<std::int32_t>(f.key & 0xffffffffu), l0, l1, f.t0});
-  }
+// The face (v, x, y) held by f's tetrahedra, with their labels.
+inline Face labelled_face(const State& s, std::int32_t x, std::int32_t y, const FaceScratch::F& f) {
+  const std::int32_t l1 = f.t1 >= 0 ? s.lab[static_cast<std::size_t>(f.t1)] : kOutside;
+  return {x, y, s.lab[static_cast<std::size_t>(f.t0)], l1, f.t0};
 }
 
 inline void faces_of_hashed(const State& s, std::int32_t v, const std::vector<std::int32_t>& tv, std::vector<Face>& out,
@@ -163,7 +159,9 @@ inline void faces_of_hashed(const State& s, std::int32_t v, const std::vector<st
   } else {
     std::sort(fs.begin(), fs.end(), [](const FaceScratch::F& p, const FaceScratch::F& q) { return p.key < q.key; });
   }
-  faces_out(s, fs, out);
+  out.clear();
+  for (const auto& f : fs)
+    out.push_back(labelled_face(s, static_cast<std::int32_t>(f.key >> 32), static_cast<std::int32_t>(f.key & 0xffffffffu), f));
 }
 
 inline void faces_of(const State& s, std::int32_t v, const std::vector<std::int32_t>& tv, std::vector<Face>& out,
@@ -179,7 +177,7 @@ inline void faces_of(const State& s, std::int32_t v, const std::vector<std::int3
   for (auto t : tv)
     for (auto w : s.tets[static_cast<std::size_t>(t)])
       if (w != v && !seen(w)) {
-        mark[static_cast<std::size_t>(w)] = ep | FaceScratch::kUnranked;
+        mark[static_cast<std::size_t>(w)] = ep;
         link.push_back(w);
       }
   const std::size_t n = link.size();
@@ -203,9 +201,7 @@ inline void faces_of(const State& s, std::int32_t v, const std::vector<std::int3
     if (mask[static_cast<std::size_t>(i)] & bit) return add_holder(fs[static_cast<std::size_t>(at)], t);
     mask[static_cast<std::size_t>(i)] |= bit;
     at = static_cast<std::int32_t>(fs.size());
-    fs.push_back({(static_cast<std::uint64_t>(link[static_cast<std::size_t>(i)]) << 32) |
-                      static_cast<std::uint32_t>(link[static_cast<std::size_t>(j)]),
-                  t, -1});
+    fs.push_back({0, t, -1});
   };
   for (auto t : tv) {
     int r[3];
@@ -225,9 +221,7 @@ inline void faces_of(const State& s, std::int32_t v, const std::vector<std::int3
     for (std::uint64_t m = mask[i]; m; m &= m - 1) {
       const int j = std::countr_zero(m);
       const FaceScratch::F& f = fs[static_cast<std::size_t>(scratch.slot[i * FaceScratch::kRankedLink + static_cast<std::size_t>(j)])];
-      const std::int32_t l0 = s.lab[static_cast<std::size_t>(f.t0)];
-      const std::int32_t l1 = f.t1 >= 0 ? s.lab[static_cast<std::size_t>(f.t1)] : kOutside;
-      out.push_back({link[i], link[static_cast<std::size_t>(j)], l0, l1, f.t0});
+      out.push_back(labelled_face(s, link[i], link[static_cast<std::size_t>(j)], f));
     }
 }
 
